@@ -1,0 +1,9 @@
+"""The one exception a user of the library needs to catch."""
+
+
+class TaskError(ValueError):
+    """An invalid task file, task definition or resolution epsilon.
+
+    The message names the file (when there is one), the key path and the
+    offending value.
+    """

@@ -1,0 +1,95 @@
+"""A contact-estimation task: basic contacts, situations and their domains."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .classifier import classify_many, classify_one
+from .cones import BoolArray, FloatArray
+from .contact import BasicContact
+from .domains import Domain, Key, build_domains
+from .errors import TaskError
+
+
+@dataclass(frozen=True)
+class Situation:
+    """A named contact situation: the basic contacts that hold in it."""
+
+    name: str
+    contacts: tuple[str, ...]
+
+
+def validate_epsilon(eps: ArrayLike, what: str = 'epsilon') -> FloatArray:
+    """Return ``eps`` as a float array of 3 finite values >= 0, or raise TaskError."""
+    try:
+        values = np.array(eps, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {eps!r}') from None
+    if values.shape != (3,):
+        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {eps!r}')
+    for axis, value in zip(('ex', 'ey', 'et'), values):
+        if not math.isfinite(value) or value < 0:
+            raise TaskError(f'{what}: {axis} must be finite and >= 0, got {value!r}')
+    return values
+
+
+def _wrench_array(wrenches: ArrayLike) -> FloatArray:
+    array = np.asarray(wrenches, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f'wrenches: expected an (N, 3) array, got shape {array.shape}')
+    if not np.all(np.isfinite(array)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        raise ValueError(f'wrenches: row {bad} is not finite: {array[bad].tolist()}')
+    return array
+
+
+class Task:
+    """Situations of a task and the exact test of a wrench against each."""
+
+    def __init__(
+        self,
+        name: str,
+        contacts: Sequence[BasicContact],
+        situations: Sequence[Situation],
+        frame_id: str = '',
+        source: str = '',
+    ) -> None:
+        self.name = name
+        self.frame_id = frame_id
+        self.source = source
+        self.contacts = tuple(contacts)
+        self.situations = tuple(situations)
+        index = {c.name: i for i, c in enumerate(self.contacts)}
+        if len(index) != len(self.contacts):
+            raise TaskError(f'{name}: duplicate basic contact names')
+        try:
+            self._targets: tuple[Key, ...] = tuple(
+                frozenset(index[c] for c in s.contacts) for s in self.situations
+            )
+        except KeyError as exc:
+            raise TaskError(f'{name}: situation names unknown contact {exc.args[0]!r}') from None
+        self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
+
+    @property
+    def situation_names(self) -> list[str]:
+        """Situation names in file order."""
+        return [s.name for s in self.situations]
+
+    def classify(self, wrench: ArrayLike, eps: ArrayLike) -> list[str]:
+        """Names of the situations compatible with ``wrench`` measured to ``eps``."""
+        row = _wrench_array(np.reshape(np.asarray(wrench, dtype=np.float64), (1, -1)))[0]
+        flags = classify_one(self.domains, self._targets, row, validate_epsilon(eps))
+        return [s.name for s, ok in zip(self.situations, flags) if ok]
+
+    def classify_batch(self, wrenches: ArrayLike, eps: ArrayLike) -> BoolArray:
+        """``(N, S)`` booleans: row i, column j is situation j for wrench i."""
+        array = _wrench_array(wrenches)
+        return classify_many(self.domains, self._targets, array, validate_epsilon(eps))
+
+    def __repr__(self) -> str:
+        return f'Task({self.name!r}, {len(self.contacts)} contacts, {len(self.situations)} situations)'

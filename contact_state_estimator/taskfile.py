@@ -1,0 +1,207 @@
+"""Reading and validating YAML task files (the explicit form).
+
+Every problem raises :class:`TaskError` with ``<file>: <key path>: <what>``
+and the offending value.  Files are parsed with PyYAML's safe loader, capped
+in size, and refused if they use aliases (no alias bombs) or repeat a key.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+import yaml
+from shapely.geometry import Polygon
+
+from .contact import BasicContact
+from .errors import TaskError
+from .task import Situation, Task
+
+#: Task files larger than this are refused.
+MAX_FILE_BYTES = 1 << 20
+
+TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations'}
+CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader, refusing repeated mapping keys."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+            if isinstance(key, (list, dict)):
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'unhashable key {key!r}', key_node.start_mark)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'duplicate key {key!r}', key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+class _Where:
+    """The file being read, for error messages."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, what: str, value: Any = None, show: bool = True) -> NoReturn:
+        shown = f' (got {value!r})' if show else ''
+        raise TaskError(f'{self.source}: {path}: {what}{shown}')
+
+    def mapping(self, value: Any, path: str) -> dict[Any, Any]:
+        if not isinstance(value, dict):
+            self.fail(path, 'expected a mapping', value)
+        return value
+
+    def keys(self, value: dict[Any, Any], path: str, allowed: set[str], required: set[str]) -> None:
+        for key in value:
+            if key not in allowed:
+                self.fail(f'{path}.{key}' if path else str(key),
+                          f'unknown key; expected one of {sorted(allowed)}', key)
+        for key in sorted(required - set(value)):
+            self.fail(f'{path}.{key}' if path else key, 'missing required key', show=False)
+
+    def name(self, value: Any, path: str) -> str:
+        if not isinstance(value, str) or not value.strip():
+            self.fail(path, 'expected a non-empty name', value)
+        return value
+
+    def number(self, value: Any, path: str, minimum: float | None = None) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(path, 'expected a number', value)
+        number = float(value)
+        if not math.isfinite(number):
+            self.fail(path, 'expected a finite number', value)
+        if minimum is not None and number < minimum:
+            self.fail(path, f'must be >= {minimum:g}', value)
+        return number
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse ``text`` safely: no aliases, no repeated keys."""
+    try:
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.AliasEvent):
+                mark = event.start_mark
+                raise TaskError(f'{source}: line {mark.line + 1}: YAML aliases are not allowed')
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise TaskError(f'{source}: invalid YAML: {exc}') from None
+
+
+def read_text(path: str | Path) -> str:
+    """Read a small UTF-8 text file, or raise TaskError naming it."""
+    source = str(path)
+    try:
+        with open(path, 'rb') as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise TaskError(f'{source}: cannot read task file: {exc.strerror}') from None
+    if len(data) > MAX_FILE_BYTES:
+        raise TaskError(f'{source}: task file larger than {MAX_FILE_BYTES} bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise TaskError(f'{source}: not UTF-8 text: {exc}') from None
+
+
+def load_task(path: str | Path) -> Task:
+    """Load and validate a task file."""
+    source = str(path)
+    return task_from_dict(parse_yaml(read_text(path), source), source)
+
+
+def _point(where: _Where, value: Any, path: str) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        where.fail(path, 'expected a point [x, y]', value)
+    return [where.number(v, f'{path}[{i}]') for i, v in enumerate(value)]
+
+
+def parse_region(where: _Where, value: Any, path: str) -> np.ndarray:
+    """A point, a segment or a convex polygon (returned counter-clockwise)."""
+    if not isinstance(value, (list, tuple)) or not value:
+        where.fail(path, 'expected a list of 1 or more points [[x, y], ...]', value)
+    pts = np.array([_point(where, p, f'{path}[{i}]') for i, p in enumerate(value)])
+    for i in range(len(pts)):
+        for j in range(i):
+            if np.array_equal(pts[i], pts[j]):
+                where.fail(f'{path}[{i}]', f'repeats point {j}', value[i])
+    if len(pts) <= 2:
+        return pts
+    polygon = Polygon(pts)
+    if not polygon.is_valid:
+        where.fail(path, 'polygon is self-intersecting', value)
+    if polygon.area <= 0:
+        where.fail(path, 'polygon has zero area', value)
+    if not polygon.exterior.is_ccw:
+        pts = pts[::-1]
+    edges = np.roll(pts, -1, axis=0) - pts
+    turns = list(edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1))
+    if min(turns) < 0:
+        where.fail(path, 'polygon is not convex', value)
+    # Drop collinear middle points, which add nothing.
+    keep = [(i + 1) % len(pts) for i, t in enumerate(turns) if t > 0]
+    return pts[sorted(keep)]
+
+
+def _contact(where: _Where, name: str, value: Any, path: str) -> BasicContact:
+    spec = where.mapping(value, path)
+    where.keys(spec, path, CONTACT_KEYS, {'region', 'normal'})
+    region = parse_region(where, spec['region'], f'{path}.region')
+    normal = where.number(spec['normal'], f'{path}.normal')
+    friction = where.number(spec.get('friction', 0.0), f'{path}.friction', minimum=0.0)
+    spread = where.number(spec.get('normal_uncertainty', 0.0), f'{path}.normal_uncertainty', minimum=0.0)
+    width = 2 * (math.atan(friction) + spread)
+    if width >= math.pi:
+        where.fail(path, f'force cone 2*(atan(friction) + normal_uncertainty) = {width:.6g} rad '
+                   'must be < pi', {'friction': friction, 'normal_uncertainty': spread})
+    return BasicContact(name, region, normal, friction, spread)
+
+
+def _situation(where: _Where, name: str, value: Any, path: str, known: set[str]) -> Situation:
+    if value is None:
+        value = []
+    if not isinstance(value, list):
+        where.fail(path, 'expected a list of basic contact names ([] for no contact)', value)
+    members: list[str] = []
+    for i, item in enumerate(value):
+        item_path = f'{path}[{i}]'
+        where.name(item, item_path)
+        if item not in known:
+            where.fail(item_path, f'unknown basic contact; known: {sorted(known)}', item)
+        if item in members:
+            where.fail(item_path, 'basic contact listed twice', item)
+        members.append(item)
+    return Situation(name, tuple(members))
+
+
+def task_from_dict(data: Any, source: str = '<task>') -> Task:
+    """Validate a parsed task file and build the :class:`Task`."""
+    where = _Where(source)
+    top = where.mapping(data, '(top level)')
+    where.keys(top, '', TOP_KEYS, {'task', 'basic_contacts', 'situations'})
+    name = where.name(top['task'], 'task')
+    frame_id = top.get('frame_id', '')
+    if not isinstance(frame_id, str):
+        where.fail('frame_id', 'expected a string', frame_id)
+    contacts_spec = where.mapping(top['basic_contacts'], 'basic_contacts')
+    if not contacts_spec:
+        where.fail('basic_contacts', 'expected at least one basic contact', contacts_spec)
+    contacts = []
+    for key, spec in contacts_spec.items():
+        where.name(key, f'basic_contacts.{key}')
+        contacts.append(_contact(where, key, spec, f'basic_contacts.{key}'))
+    situations_spec = where.mapping(top['situations'], 'situations')
+    if not situations_spec:
+        where.fail('situations', 'expected at least one situation', situations_spec)
+    known = {c.name for c in contacts}
+    situations = []
+    for key, members in situations_spec.items():
+        where.name(key, f'situations.{key}')
+        situations.append(_situation(where, key, members, f'situations.{key}', known))
+    return Task(name, contacts, situations, frame_id=frame_id, source=source)
