@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .cones import FloatArray
 from .contact import BasicContact
+
+if TYPE_CHECKING:
+    from .task import Task
 
 
 def sample_point(rng: np.random.Generator, region: FloatArray) -> FloatArray:
@@ -27,3 +30,22 @@ def sample_wrench(
         total += contact.wrench(sample_point(rng, contact.region), rng.uniform(lo, hi),
                                 rng.uniform(*magnitude))
     return total
+
+
+def labelled_samples(
+    rng: np.random.Generator, task: Task, eps: FloatArray, per_situation: int,
+    magnitude: tuple[float, float] = (0.5, 8.0),
+) -> list[tuple[str, FloatArray]]:
+    """``per_situation`` noisy model wrenches of every situation, in file order.
+
+    Each is a model wrench plus uniform noise within ``eps``, so the true
+    situation is always among the compatible ones.
+    """
+    by_name = {c.name: c for c in task.contacts}
+    out = []
+    for situation in task.situations:
+        contacts = [by_name[name] for name in situation.contacts]
+        for _ in range(per_situation):
+            noise = rng.uniform(-1.0, 1.0, 3) * np.asarray(eps)
+            out.append((situation.name, sample_wrench(rng, contacts, magnitude) + noise))
+    return out

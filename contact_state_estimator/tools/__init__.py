@@ -1,0 +1,1 @@
+"""Command-line tools: thin ``main(argv) -> int`` wrappers over testable functions."""

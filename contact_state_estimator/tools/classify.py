@@ -1,0 +1,154 @@
+"""``contact_state_classify``: classify wrenches from a CSV file into JSON Lines."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Iterator, Sequence, TextIO
+
+import numpy as np
+
+from ..errors import TaskError
+from ..task import Task, validate_epsilon
+from ..taskfile import load_task
+
+COLUMNS = ('fx', 'fy', 'tau')
+CHUNK = 4096
+Row = dict[str, str | None]
+
+
+@dataclass
+class Summary:
+    """Counts of one run."""
+
+    rows: int = 0
+    skipped: int = 0
+    empty: int = 0
+    per_situation: Counter[str] = field(default_factory=Counter)
+    labelled: int = 0
+    label_compatible: int = 0
+
+    def lines(self, task: Task) -> list[str]:
+        out = [f'{self.rows} rows, {self.rows - self.skipped} classified, {self.skipped} skipped, '
+               f'{self.empty} with no compatible situation']
+        if self.labelled:
+            out.append(f'label among the compatible situations: {self.label_compatible}/{self.labelled}')
+        width = max(len(name) for name in task.situation_names)
+        out += [f'  {name:<{width}}  {self.per_situation[name]}' for name in task.situation_names]
+        return out
+
+
+def _parse_row(row: Row) -> tuple[list[float] | None, str]:
+    values = []
+    for column in COLUMNS:
+        text = row.get(column)
+        if text is None or not text.strip():
+            return None, f'missing {column}'
+        try:
+            value = float(text)
+        except ValueError:
+            return None, f'{column} is not a number ({text!r})'
+        if not math.isfinite(value):
+            return None, f'{column} is not finite ({text!r})'
+        values.append(value)
+    return values, ''
+
+
+def _chunks(reader: csv.DictReader[str], size: int) -> Iterator[list[tuple[int, Row]]]:
+    """Rows with the line number each ends on, ``size`` at a time."""
+    chunk: list[tuple[int, Row]] = []
+    for row in reader:
+        chunk.append((reader.line_num, row))
+        if len(chunk) == size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO, err: TextIO) -> Summary:
+    """Stream ``source`` (CSV with fx,fy,tau) to ``sink`` (JSON Lines), in row order.
+
+    A row with a missing or non-finite value gives ``null`` and a warning on
+    ``err``.  Raises TaskError when the header lacks a required column.
+    """
+    reader = csv.DictReader(source)
+    header = reader.fieldnames or []
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise TaskError(f'input CSV: header {header} lacks column(s) {missing}')
+    names = task.situation_names
+    summary = Summary()
+    for chunk in _chunks(reader, CHUNK):
+        parsed = [_parse_row(row) for _, row in chunk]
+        good = [values for values, _ in parsed if values is not None]
+        flags = task.classify_batch(np.array(good).reshape(-1, 3), eps)
+        next_good = iter(flags)
+        for (line, row), (values, reason) in zip(chunk, parsed):
+            summary.rows += 1
+            if values is None:
+                summary.skipped += 1
+                err.write(f'warning: row {summary.rows} (line {line}): {reason}; output null\n')
+                sink.write('null\n')
+                continue
+            compatible = [name for name, ok in zip(names, next(next_good)) if ok]
+            summary.empty += not compatible
+            summary.per_situation.update(compatible)
+            label = row.get('label')
+            if label:
+                summary.labelled += 1
+                summary.label_compatible += label in compatible
+            sink.write(json.dumps(compatible) + '\n')
+    return summary
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='contact_state_classify',
+        description='Classify planar wrenches (CSV columns fx,fy,tau) into the compatible '
+                    'contact situations of a task; writes one JSON array per row.')
+    parser.add_argument('task', help='task YAML file')
+    parser.add_argument('--epsilon', nargs=3, type=float, required=True, metavar=('EX', 'EY', 'ET'),
+                        help='sensor resolution half-widths: fx and fy in N, tau in N*m')
+    parser.add_argument('--input', help='input CSV (default: standard input)')
+    parser.add_argument('--output', help='output JSON Lines file (default: standard output)')
+    parser.add_argument('--summary', action='store_true',
+                        help='print counts per situation to standard error at the end')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code (2 for a bad task, epsilon or input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        task = load_task(args.task)
+        eps = validate_epsilon(args.epsilon, '--epsilon')
+        source = open(args.input, newline='', encoding='utf-8') if args.input else sys.stdin
+        try:
+            sink = open(args.output, 'w', encoding='utf-8') if args.output else sys.stdout
+            try:
+                summary = classify_csv(task, list(eps), source, sink, sys.stderr)
+            finally:
+                if args.output:
+                    sink.close()
+        finally:
+            if args.input:
+                source.close()
+    except TaskError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
+        return 2
+    if args.summary:
+        print('\n'.join(summary.lines(task)), file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
