@@ -86,6 +86,7 @@ class ConvexCone:
 
     @classmethod
     def from_generators(cls, generators: FloatArray) -> ConvexCone:
+        """Build the cone of ``generators`` (rows) with its H-representation."""
         gens = _unique_rows(_unit_rows(np.asarray(generators, dtype=np.float64)))
         if len(gens) == 0:
             raise ValueError('a cone needs at least one non-zero generator')

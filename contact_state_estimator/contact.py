@@ -17,8 +17,8 @@ the dual plane these are the convex parts of G' = V' n cone(a'b').
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 

@@ -39,6 +39,7 @@ class Domain:
 
     @property
     def size(self) -> int:
+        """Number of basic contacts."""
         return len(self.contacts)
 
 

@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-import yaml
 from shapely.geometry import Polygon
+import yaml
 
 from .contact import BasicContact
 from .errors import TaskError
@@ -87,8 +87,8 @@ def parse_yaml(text: str, source: str) -> Any:
     try:
         for event in yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
-                mark = event.start_mark
-                raise TaskError(f'{source}: line {mark.line + 1}: YAML aliases are not allowed')
+                line = event.start_mark.line + 1 if event.start_mark else '?'
+                raise TaskError(f'{source}: line {line}: YAML aliases are not allowed')
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         raise TaskError(f'{source}: invalid YAML: {exc}') from None
@@ -133,11 +133,11 @@ def parse_region(where: _Where, value: Any, path: str) -> np.ndarray:
                 where.fail(f'{path}[{i}]', f'repeats point {j}', value[i])
     if len(pts) <= 2:
         return pts
+    if np.linalg.matrix_rank(pts - pts[0]) < 2:
+        where.fail(path, 'polygon has zero area (all points on one line)', value)
     polygon = Polygon(pts)
-    if not polygon.is_valid:
+    if not polygon.exterior.is_simple or not polygon.is_valid:
         where.fail(path, 'polygon is self-intersecting', value)
-    if polygon.area <= 0:
-        where.fail(path, 'polygon has zero area', value)
     if not polygon.exterior.is_ccw:
         pts = pts[::-1]
     edges = np.roll(pts, -1, axis=0) - pts

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import math
 from itertools import combinations
+import math
 
 import numpy as np
 

@@ -19,8 +19,8 @@ and ``|s - 1|`` says how close the cell is to a boundary.
 
 from __future__ import annotations
 
-import math
 from itertools import permutations, product
+import math
 from typing import Sequence
 
 import numpy as np
@@ -50,7 +50,7 @@ def _scale_for_choice(
         rows.append(row)
         rhs.append(bound)
 
-    for i, (contact, (k, l)) in enumerate(zip(contacts, choice)):
+    for i, (contact, (k, m)) in enumerate(zip(contacts, choice)):
         fx, fy, tau = 3 * i, 3 * i + 1, 3 * i + 2
         lo, hi = contact.direction_range
         ul = (math.cos(lo), math.sin(lo))
@@ -59,9 +59,9 @@ def _scale_for_choice(
         add({fx: ul[1], fy: -ul[0]}, 0.0)          # ul x f >= 0
         add({fx: -uu[1], fy: uu[0]}, 0.0)          # f x uu >= 0
         add({fx: -um[0], fy: -um[1]}, 0.0)         # f . um >= 0
-        pk, pl = contact.region[k], contact.region[l]
+        pk, pm = contact.region[k], contact.region[m]
         add({fx: -pk[1], fy: pk[0], tau: -1.0}, 0.0)   # pk x f <= tau
-        add({fx: pl[1], fy: -pl[0], tau: 1.0}, 0.0)    # tau <= pl x f
+        add({fx: pm[1], fy: -pm[0], tau: 1.0}, 0.0)    # tau <= pm x f
     s = 3 * n
     for axis in range(3):
         add({**{3 * i + axis: 1.0 for i in range(n)}, s: -e[axis]}, float(g[axis]))

@@ -1,7 +1,6 @@
+from helpers import nearly
 import numpy as np
 import pytest
-
-from helpers import nearly
 
 from contact_state_estimator.cones import ConvexCone, cone_sum
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 import csv
+from dataclasses import dataclass, field
 import json
 import math
 import sys
-from collections import Counter
-from dataclasses import dataclass, field
 from typing import Iterator, Sequence, TextIO
 
 import numpy as np
@@ -34,6 +34,7 @@ class Summary:
     label_compatible: int = 0
 
     def lines(self, task: Task) -> list[str]:
+        """Human-readable summary lines."""
         out = [f'{self.rows} rows, {self.rows - self.skipped} classified, {self.skipped} skipped, '
                f'{self.empty} with no compatible situation']
         if self.labelled:
@@ -108,6 +109,7 @@ def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO,
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``contact_state_classify``."""
     parser = argparse.ArgumentParser(
         prog='contact_state_classify',
         description='Classify planar wrenches (CSV columns fx,fy,tau) into the compatible '
