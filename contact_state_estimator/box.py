@@ -34,10 +34,11 @@ def contains_origin(centres: FloatArray, eps: FloatArray) -> BoolArray:
     return np.asarray(np.all(np.abs(centres) <= eps, axis=-1))
 
 
-def rays_hit(rays: FloatArray, centres: FloatArray, eps: FloatArray) -> BoolArray:
-    """Whether some ray ``t * r`` (t >= 0) of ``rays`` ``(R, 3)`` meets each box.
+def rays_hit(rays: FloatArray, centres: FloatArray, eps: FloatArray, any_ray: bool = True) -> BoolArray:
+    """Whether the rays ``t * r`` (t >= 0) of ``rays`` ``(R, 3)`` meet each box.
 
-    Slab method; returns shape ``(N,)``.  In the dual plane: some dual point
+    Slab method; returns shape ``(N,)`` (some ray) or, with ``any_ray=False``,
+    ``(N, R)`` (each ray).  In the dual plane: some dual point
     of the domain lies in a face polygon P'_q (conditions (10) and (13)).
     """
     lo = (centres - eps)[:, None, :]
@@ -52,4 +53,5 @@ def rays_hit(rays: FloatArray, centres: FloatArray, eps: FloatArray) -> BoolArra
     t_max = np.where(zero, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
     enter = np.maximum(t_min.max(axis=-1), 0.0)
     leave = t_max.min(axis=-1)
-    return np.asarray(np.any(enter <= leave, axis=-1))
+    hits = enter <= leave
+    return np.asarray(hits.any(axis=-1) if any_ray else hits)

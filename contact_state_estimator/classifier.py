@@ -1,9 +1,9 @@
 """On-line classification of measured wrenches (paper section 5).
 
-``classify_one`` is the paper's recursive ``classify`` with the memo C_s
-shared across all situations of one sample; ``classify_many`` runs the same
-recursion breadth-first over a batch of samples with numpy, deciding each
-domain once for all samples that need it.
+``classify_one`` is the paper's recursive ``classify``, lazy, with the memo
+C_s shared across all situations of one sample.  :mod:`.kernel` evaluates
+the same recursion eagerly and vectorised; it is what :class:`.Task` uses,
+and the two are checked against each other in the tests.
 
 The test function evaluates condition (7), U' n E'_S != {}, for each
 convex piece of E'_S by the conditions of section 5.2:
@@ -71,24 +71,3 @@ def classify_one(
         return memo[key]
 
     return [memo[key] if key in memo else classify(key) for key in targets]
-
-
-def classify_many(
-    domains: Mapping[Key, Domain], targets: Sequence[Key], wrenches: FloatArray, eps: FloatArray
-) -> BoolArray:
-    """``classify`` for every row of ``wrenches``; shape ``(N, len(targets))``."""
-    corners = vertices(wrenches, eps)
-    result: dict[Key, BoolArray] = {}
-    for key in sorted(domains, key=len):  # children are always smaller
-        domain = domains[key]
-        known = np.zeros(len(wrenches), dtype=bool)
-        for child in domain.children:
-            known |= result[child]
-        todo = np.flatnonzero(~known)
-        if len(todo):
-            known[todo] = test_domain(domain, wrenches[todo], eps, corners[todo])
-        result[key] = known
-    out = np.zeros((len(wrenches), len(targets)), dtype=bool)
-    for column, key in enumerate(targets):
-        out[:, column] = result[key]
-    return out

@@ -9,11 +9,11 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .classifier import classify_many, classify_one
 from .cones import BoolArray, FloatArray
 from .contact import BasicContact
 from .domains import Domain, Key, build_domains
 from .errors import TaskError
+from .kernel import Kernel
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,7 @@ class Task:
         except KeyError as exc:
             raise TaskError(f'{name}: situation names unknown contact {exc.args[0]!r}') from None
         self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
+        self._kernel = Kernel(self.domains, self._targets)
 
     @property
     def situation_names(self) -> list[str]:
@@ -83,13 +84,18 @@ class Task:
     def classify(self, wrench: ArrayLike, eps: ArrayLike) -> list[str]:
         """Names of the situations compatible with ``wrench`` measured to ``eps``."""
         row = _wrench_array(np.reshape(np.asarray(wrench, dtype=np.float64), (1, -1)))[0]
-        flags = classify_one(self.domains, self._targets, row, validate_epsilon(eps))
+        flags = self._kernel.evaluate(row[None, :], validate_epsilon(eps))[0]
         return [s.name for s, ok in zip(self.situations, flags) if ok]
 
     def classify_batch(self, wrenches: ArrayLike, eps: ArrayLike) -> BoolArray:
         """``(N, S)`` booleans: row i, column j is situation j for wrench i."""
         array = _wrench_array(wrenches)
-        return classify_many(self.domains, self._targets, array, validate_epsilon(eps))
+        return self._kernel.evaluate(array, validate_epsilon(eps))
+
+    @property
+    def targets(self) -> tuple[Key, ...]:
+        """Each situation's set of basic-contact indices, in file order."""
+        return self._targets
 
     def __repr__(self) -> str:
         return f'Task({self.name!r}, {len(self.contacts)} contacts, {len(self.situations)} situations)'

@@ -121,3 +121,15 @@ def test_corner_task_shape_and_its_own_wrenches():
     for situation in task.situations:
         w = sample_wrench(rng, [by_name[n] for n in situation.contacts]) + eps * 0.9
         assert situation.name in task.classify(w, eps)
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_lazy_paper_recursion_agrees_with_the_vectorised_kernel(seed):
+    from contact_state_estimator.classifier import classify_one
+    rng = np.random.default_rng(400 + seed)
+    task = random_task(rng, n_contacts=4, opposed=seed % 2 == 1, max_size=4)
+    eps = rng.uniform(0.02, 0.3, 3)
+    wrenches = random_wrenches(rng, task, eps, 80)
+    batch = task.classify_batch(wrenches, eps)
+    for row, wrench in zip(batch, wrenches):
+        assert classify_one(task.domains, task.targets, wrench, eps) == row.tolist()
