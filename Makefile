@@ -5,8 +5,6 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-TASK   := config/tasks/block_in_corner.yaml
-EPS    := 0.0625 0.0625 0.0007
 
 .PHONY: demo test lint venv clean
 
@@ -19,8 +17,7 @@ $(STAMP): requirements/run.txt requirements/test.txt setup.py package.xml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/contact_state_classify $(TASK) --epsilon $(EPS) \
-	    --input config/examples/block_in_corner_wrenches.csv --summary
+	$(BIN)/contact_state_demo --params-file config/params/block_in_corner_mini45.yaml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -101,6 +101,12 @@ class ConvexCone:
         rays = _unique_rows(np.vstack([gens, candidates[inside]]))
         return cls(gens, normals, rays)
 
+    def mapped(self, matrix: FloatArray) -> ConvexCone:
+        """The cone ``matrix @ Q`` for an invertible ``matrix`` (exact, no re-derivation)."""
+        normals = self.normals @ np.linalg.inv(matrix)   # n' . (M w) = n . w
+        return ConvexCone(_unit_rows(self.generators @ matrix.T), _unit_rows(normals),
+                          _unit_rows(self.rays @ matrix.T))
+
     @property
     def is_everything(self) -> bool:
         """True when the cone is the whole wrench space."""

@@ -37,6 +37,11 @@ class Domain:
     pieces: tuple[ConvexCone, ...]     #: convex parts of E'_S
     face_rays: FloatArray              #: rays tested by condition (10)
 
+    def mapped(self, matrix: FloatArray) -> Domain:
+        """The domain seen through the invertible linear map ``matrix``."""
+        rays = self.face_rays @ matrix.T if len(self.face_rays) else self.face_rays
+        return Domain(self.contacts, self.children, tuple(p.mapped(matrix) for p in self.pieces), rays)
+
     @property
     def size(self) -> int:
         """Number of basic contacts."""

@@ -160,6 +160,7 @@ class Kernel:
         out = np.empty((len(centres), self.reach.shape[1]), dtype=bool)
         step = self.chunk_size()
         for begin in range(0, len(centres), step):
-            tests = self._domain_tests(centres[begin:begin + step], eps)
+            with np.errstate(over='ignore', invalid='ignore', divide='ignore'):
+                tests = self._domain_tests(centres[begin:begin + step], eps)
             out[begin:begin + step] = (tests.astype(np.float32) @ self.reach) > 0
         return out

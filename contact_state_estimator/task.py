@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 import math
 from typing import Sequence
@@ -91,6 +92,19 @@ class Task:
         """``(N, S)`` booleans: row i, column j is situation j for wrench i."""
         array = _wrench_array(wrenches)
         return self._kernel.evaluate(array, validate_epsilon(eps))
+
+    def seen_from(self, to_task: ArrayLike) -> Task:
+        """The task for wrenches measured in another frame, ``w_task = to_task @ w``.
+
+        The domains are mapped by the inverse, so a box that is axis-aligned
+        in that frame is classified exactly (no bounding box).
+        """
+        matrix = np.asarray(to_task, dtype=np.float64)
+        view = copy.copy(self)
+        inverse = np.asarray(np.linalg.inv(matrix), dtype=np.float64)
+        view.domains = {key: domain.mapped(inverse) for key, domain in self.domains.items()}
+        view._kernel = Kernel(view.domains, self._targets)
+        return view
 
     @property
     def targets(self) -> tuple[Key, ...]:

@@ -1,0 +1,131 @@
+"""``contact_state_demo``: run the node on the corner task and feed it a synthetic stream.
+
+It starts the ``contact_state_estimator`` console script as a separate
+process, publishes noisy model wrenches of every situation on ``wrench``,
+prints each result as it arrives, stops the node with SIGINT when the
+stream ends, and returns 0 if every sample came back with its true situation
+among the compatible ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from typing import Any, Sequence, TextIO
+
+import numpy as np
+
+from ..paths import resolve_task_file
+from ..synthetic import labelled_samples
+from ..taskfile import load_task
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
+
+
+def _node_command() -> list[str]:
+    local = Path(sys.executable).parent / 'contact_state_estimator'
+    found = str(local) if local.exists() else shutil.which('contact_state_estimator')
+    if not found:
+        raise FileNotFoundError('contact_state_estimator console script not found')
+    return [found]
+
+
+def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: int, rate: float,
+             out: TextIO, timeout: float = 30.0) -> int:
+    """The whole demo; returns the exit code."""
+    os.environ.setdefault('ROS_DOMAIN_ID', str(90 + os.getpid() % 10))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    from geometry_msgs.msg import WrenchStamped  # noqa: PLC0415
+    import rclpy  # noqa: PLC0415 - only this tool needs ROS
+    from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
+    from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
+    from std_msgs.msg import String  # noqa: PLC0415
+
+    from ..ros_io import wrench_msg  # noqa: PLC0415
+
+    task = load_task(resolve_task_file(task_file))
+    samples = labelled_samples(np.random.default_rng(2026), task, np.asarray(eps), per_situation)
+    node = subprocess.Popen([*_node_command(), '--ros-args', '--params-file', str(params),
+                             '-p', f'task_file:={task_file}'], env=os.environ.copy())
+    rclpy.init()
+    results: list[dict[str, Any]] = []
+    labels: dict[int, str] = {}
+    hits = 0
+
+    def show(msg: Any) -> None:
+        nonlocal hits
+        result = json.loads(msg.data)
+        results.append(result)
+        index = int(result['stamp']['sec'])
+        label = labels.get(index, '?')
+        ok = label in result['compatible']
+        hits += ok
+        print(f'#{index:3d} true {label:<22} {"ok  " if ok else "MISS"} compatible: '
+              f'{", ".join(result["compatible"]) or "(none)"}', file=out, flush=True)
+
+    try:
+        feeder = rclpy.create_node('contact_state_demo')
+        executor = SingleThreadedExecutor()
+        executor.add_node(feeder)
+        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        pub = feeder.create_publisher(WrenchStamped, 'wrench', reliable)
+        sub = feeder.create_subscription(String, 'contact_situations', show, reliable)
+        deadline = time.monotonic() + timeout
+        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
+                and time.monotonic() < deadline and node.poll() is None:
+            executor.spin_once(timeout_sec=0.1)
+        if pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+            print('error: the node did not come up', file=out)
+            return 1
+        executor.spin_once(timeout_sec=0.5)   # let discovery settle both ways
+        print(f'feeding {len(samples)} wrenches of task {task.name!r} at {rate:g} Hz', file=out)
+        period = 1.0 / rate
+        next_time = time.monotonic()
+        for i, (label, w) in enumerate(samples):
+            labels[i] = label
+            pub.publish(wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], task.frame_id, sec=i))
+            next_time += period
+            while time.monotonic() < next_time:
+                executor.spin_once(timeout_sec=max(0.0, next_time - time.monotonic()))
+        end = time.monotonic() + 5.0
+        while len(results) < len(samples) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        print(f'summary: {len(samples)} sent, {len(results)} received, true situation among the '
+              f'compatible ones in {hits}/{len(results)}', file=out)
+        return 0 if hits == len(results) == len(samples) else 1
+    finally:
+        rclpy.try_shutdown()
+        node.send_signal(signal.SIGINT)
+        try:
+            code = node.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            code = node.wait()
+        print(f'node exited with code {code}', file=out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point."""
+    parser = argparse.ArgumentParser(prog='contact_state_demo', description=__doc__.splitlines()[0])
+    parser.add_argument('--params-file', type=Path, default=DEFAULT_PARAMS, help='node parameters')
+    parser.add_argument('--task', default='block_in_corner.yaml',
+                        help='task file for the node and the stream')
+    parser.add_argument('--epsilon', nargs=3, type=float, default=[0.0625, 0.0625, 0.000665],
+                        metavar=('EX', 'EY', 'ET'),
+                        help='noise added to the stream (within the node epsilon)')
+    parser.add_argument('--per-situation', type=int, default=3, help='samples per situation')
+    parser.add_argument('--rate', type=float, default=50.0, help='publish rate, Hz')
+    args = parser.parse_args(argv)
+    return run_demo(args.params_file, args.task, args.epsilon, args.per_situation, args.rate, sys.stdout)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,65 @@
+"""Shipped sensor presets and params files are accepted by a real node."""
+
+from pathlib import Path
+
+import pytest
+import rclpy
+from ros_helpers import new_context
+
+from contact_state_estimator.node import ContactStateEstimatorNode
+
+ROOT = Path(__file__).resolve().parents[1]
+TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
+PRESETS = sorted((ROOT / 'config' / 'sensors').glob('*.yaml'))
+EXPECTED = {
+    'ati_mini45_si_145_5.yaml': (1 / 16, 1 / 16, 0.000665),
+    'ati_nano17_si_12_0_12.yaml': (1 / 320, 1 / 320, 1 / 64000),
+    'robotiq_ft300.yaml': (0.01, 0.01, 0.001),
+}
+
+
+def start_with(*files: Path) -> ContactStateEstimatorNode:
+    context = new_context()
+    args = ['--ros-args', '-p', f'task_file:={TASK}']
+    for f in files:
+        args += ['--params-file', str(f)]
+    try:
+        node = ContactStateEstimatorNode(context=context, cli_args=args)
+    except Exception:
+        rclpy.try_shutdown(context=context)
+        raise
+    node.context_to_close = context
+    return node
+
+
+def stop(node):
+    node.destroy_node()
+    rclpy.try_shutdown(context=node.context_to_close)
+
+
+def test_there_is_a_preset_for_each_listed_sensor():
+    assert {p.name for p in PRESETS} == set(EXPECTED)
+
+
+@pytest.mark.parametrize('preset', PRESETS, ids=lambda p: p.name)
+def test_preset_is_accepted_and_documents_itself(preset):
+    text = preset.read_text()
+    assert 'Source:' in text and 'noise' in text and 'drift' in text
+    node = start_with(preset)
+    try:
+        assert node.config.eps == pytest.approx(EXPECTED[preset.name])
+    finally:
+        stop(node)
+
+
+def test_example_params_file_combines_task_and_sensor(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)   # task_file is relative: found in the installed/source config
+    context = new_context()
+    node = ContactStateEstimatorNode(context=context, cli_args=[
+        '--ros-args', '--params-file', str(ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml')])
+    try:
+        assert node.config.task.name == 'block_in_corner'
+        assert node.config.eps == pytest.approx((0.0625, 0.0625, 0.000665))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
