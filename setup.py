@@ -40,6 +40,8 @@ setup(
             'contact_state_estimator = contact_state_estimator.node:main',
             'contact_state_classify = contact_state_estimator.tools.classify:main',
             'contact_state_demo = contact_state_estimator.tools.demo:main',
+            'contact_state_replay = contact_state_estimator.tools.replay:main',
+            'contact_state_tune = contact_state_estimator.tools.tune:main',
         ],
     },
 )

@@ -1,0 +1,209 @@
+"""``contact_state_replay``: classify a recorded wrench bag offline, or republish it.
+
+Offline, every sample goes through the same :class:`.Estimator` as the node
+(sensor_pose, reaction_sign, plane, frame_id, epsilon), so the compatible
+lists equal what the node would publish for the same messages.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from dataclasses import dataclass, field
+import json
+from pathlib import Path
+import sys
+import time
+from typing import IO, Any, Sequence, TextIO
+
+import numpy as np
+from tqdm import tqdm
+
+from ..bags import BagError, WrenchBag, WrenchChunk
+from ..errors import TaskError
+from ..estimator import FRAME_MISMATCH, NON_FINITE, Estimator, build_config
+from ..paramsfile import load_params_file
+from .timeline import Timeline
+
+OUTPUT_SUFFIXES = ('.csv', '.jsonl')
+
+
+@dataclass
+class ReplaySummary:
+    """Counts of one replay."""
+
+    samples: int = 0
+    classified: int = 0
+    skipped: dict[str, int] = field(default_factory=lambda: {NON_FINITE: 0, FRAME_MISMATCH: 0})
+    empty: int = 0
+
+
+class _Writer:
+    """Per-sample rows to CSV or JSON Lines."""
+
+    def __init__(self, handle: IO[str], suffix: str) -> None:
+        self.handle = handle
+        self.csv = csv.writer(handle) if suffix == '.csv' else None
+        if self.csv:
+            self.csv.writerow(['bag_time_ns', 'sec', 'nanosec', 'frame_id', 'fx', 'fy', 'tau', 'status',
+                               'compatible'])
+
+    def row(self, chunk: WrenchChunk, i: int, wrench: np.ndarray, status: str, names: list[str]) -> None:
+        if self.csv:
+            self.csv.writerow([int(chunk.bag_time[i]), int(chunk.sec[i]), int(chunk.nanosec[i]),
+                               chunk.frame_ids[i], *(f'{v:.9g}' for v in wrench), status, ';'.join(names)])
+        else:
+            self.handle.write(json.dumps({
+                'bag_time_ns': int(chunk.bag_time[i]),
+                'stamp': {'sec': int(chunk.sec[i]), 'nanosec': int(chunk.nanosec[i])},
+                'frame_id': chunk.frame_ids[i], 'wrench': [float(v) for v in wrench],
+                'status': status, 'compatible': names}) + '\n')
+
+
+def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timeline: Timeline | None,
+           progress: bool | None = None) -> ReplaySummary:
+    """Classify every sample of ``bag``'s topic, streaming."""
+    summary = ReplaySummary()
+    names = estimator.config.task.situation_names
+    with tqdm(total=bag.count, unit='msg', disable=progress is False if progress is not None else None,
+              file=sys.stderr, desc=bag.topic) as bar:
+        for chunk in bag.chunks():
+            wrenches, finite, flags = estimator.process_batch(chunk.force, chunk.torque)
+            accepted = np.array([estimator.accepts_frame(f) for f in chunk.frame_ids], dtype=bool)
+            for i in range(len(chunk)):
+                compatible: list[str] = []
+                summary.samples += 1
+                if not accepted[i]:
+                    status = FRAME_MISMATCH
+                elif not finite[i]:
+                    status = NON_FINITE
+                else:
+                    status = 'ok'
+                    compatible = [n for n, ok in zip(names, flags[i]) if ok]
+                    summary.classified += 1
+                    summary.empty += not compatible
+                if status != 'ok':
+                    summary.skipped[status] += 1
+                if writer:
+                    writer.row(chunk, i, wrenches[i], status, compatible)
+            if timeline is not None:
+                timeline.add(chunk.stamp[accepted & finite], flags[accepted & finite])
+            bar.update(len(chunk))
+    return summary
+
+
+def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: TextIO) -> int:
+    """Republish the bag's messages on ``topic``, paced by log time (``rate`` None: no pacing)."""
+    from geometry_msgs.msg import WrenchStamped  # noqa: PLC0415
+    import rclpy  # noqa: PLC0415 - only publish mode needs ROS
+    from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
+
+    from ..ros_io import wrench_msg  # noqa: PLC0415
+
+    rclpy.init()
+    sent = 0
+    try:
+        node = rclpy.create_node('contact_state_replay')
+        pub = node.create_publisher(WrenchStamped, topic,
+                                    QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        deadline = time.monotonic() + wait
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if pub.get_subscription_count() == 0:
+            print(f'warning: nobody subscribes to {topic!r}; publishing anyway', file=out)
+        start_wall: float | None = None
+        start_bag = 0
+        for chunk in bag.chunks():
+            for i in range(len(chunk)):
+                if rate is not None:
+                    if start_wall is None:
+                        start_wall, start_bag = time.monotonic(), int(chunk.bag_time[i])
+                    due = start_wall + (int(chunk.bag_time[i]) - start_bag) * 1e-9 / rate
+                    pause = due - time.monotonic()
+                    if pause > 0:
+                        time.sleep(pause)
+                pub.publish(wrench_msg(chunk.force[i], chunk.torque[i], chunk.frame_ids[i],
+                                       int(chunk.sec[i]), int(chunk.nanosec[i])))
+                sent += 1
+        time.sleep(0.2)   # let the last messages leave
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    print(f'published {sent} messages from {bag.topic!r} on {topic!r}', file=out)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``contact_state_replay``."""
+    parser = argparse.ArgumentParser(
+        prog='contact_state_replay',
+        description='Classify the WrenchStamped messages of a bag (rosbag2 sqlite3/mcap or ROS 1) '
+                    'offline, as the node would; or republish them on a topic.')
+    parser.add_argument('bag', help='rosbag2 folder (or .mcap/.db3 bag) or ROS 1 .bag file')
+    parser.add_argument('--task', help='task YAML file (overrides task_file from --params-file)')
+    parser.add_argument('--params-file', help='ROS params file for the node (epsilon, sensor_pose, ...)')
+    parser.add_argument('--topic', help='WrenchStamped topic (needed when the bag has several)')
+    parser.add_argument('--output', help='per-sample results: OUT.csv or OUT.jsonl')
+    parser.add_argument('--plot', help='timeline PNG: situations against time')
+    parser.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
+                        help='progress bar (default: when standard error is a terminal)')
+    parser.add_argument('--publish', nargs='?', const='wrench', metavar='TOPIC',
+                        help='instead of classifying, publish the messages on TOPIC (default: wrench)')
+    pace = parser.add_mutually_exclusive_group()
+    pace.add_argument('--rate', type=float, default=1.0,
+                      help='publish speed factor (default 1: recorded pace)')
+    pace.add_argument('--as-fast-as-possible', action='store_true', help='publish without pacing')
+    parser.add_argument('--wait', type=float, default=5.0, help='publish: seconds to wait for a subscriber')
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """The tool, from parsed arguments; raises BagError or TaskError."""
+    if args.publish is not None:
+        if args.rate <= 0:
+            raise TaskError(f'--rate must be > 0, got {args.rate}')
+        with WrenchBag(args.bag, args.topic) as bag:
+            return publish(bag, args.publish, None if args.as_fast_as_possible else args.rate, args.wait,
+                           sys.stdout)
+    values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
+    if args.task:
+        values['task_file'] = args.task
+    if not values.get('task_file'):
+        raise TaskError('no task: give --task or a params file with task_file')
+    estimator = Estimator(build_config(values))
+    suffix = Path(args.output).suffix if args.output else ''
+    if args.output and suffix not in OUTPUT_SUFFIXES:
+        raise TaskError(f'--output: {args.output!r} must end in .csv or .jsonl')
+    timeline = Timeline(estimator.config.task.situation_names) if args.plot else None
+    with WrenchBag(args.bag, args.topic) as bag:
+        handle = open(args.output, 'w', newline='', encoding='utf-8') if args.output else None
+        try:
+            writer = _Writer(handle, suffix) if handle else None
+            summary = replay(bag, estimator, writer, timeline, args.progress)
+        finally:
+            if handle:
+                handle.close()
+        topic = bag.topic
+    if timeline is not None:
+        timeline.plot(args.plot, f'{Path(args.bag).name} {topic}: {estimator.config.task.name}')
+    print(f'{args.bag} {topic}: {summary.samples} samples, {summary.classified} classified, '
+          f'{summary.skipped[NON_FINITE]} non-finite, {summary.skipped[FRAME_MISMATCH]} in another frame, '
+          f'{summary.empty} with no compatible situation')
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; exit code 2 for a bad bag, task, params file or argument."""
+    args = build_parser().parse_args(argv)
+    try:
+        return run(args)
+    except (BagError, TaskError) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

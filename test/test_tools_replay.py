@@ -1,0 +1,157 @@
+"""``contact_state_replay``: offline results equal the library and the node; publish mode; errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+from bag_helpers import write_bag
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from ros_helpers import Probe, new_context
+
+from contact_state_estimator import load_task
+from contact_state_estimator.estimator import Estimator, build_config
+from contact_state_estimator.node import ContactStateEstimatorNode
+from contact_state_estimator.synthetic import labelled_samples
+from contact_state_estimator.tools.replay import main
+
+ROOT = Path(__file__).resolve().parents[1]
+TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
+SHARED = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'real'
+EPS = (0.0625, 0.0625, 0.0007)
+SENSOR = {'sensor_pose': [0.01, -0.02, 0.3], 'reaction_sign': -1, 'plane': 'yz'}
+
+
+def corner_samples(n_per=2, seed=3):
+    """Bag rows: model wrenches of every situation, as a sensor with SENSOR would report them."""
+    task = load_task(TASK)
+    from contact_state_estimator.sensor import SensorModel
+    model = SensorModel(tuple(SENSOR['sensor_pose']), SENSOR['reaction_sign'], SENSOR['plane'])
+    rows = []
+    for i, (_, w) in enumerate(labelled_samples(np.random.default_rng(seed), task, np.array(EPS), n_per)):
+        planar = np.linalg.solve(model.to_task, w) * model.reaction_sign   # raw sensor planar values
+        force, torque = [0.0, planar[0], planar[1]], [planar[2], 0.0, 0.0]   # plane yz
+        rows.append((10**9 + 20_000_000 * i, 'block', force, torque))
+    rows.insert(5, (10**9 + 20_000_000 * 5 + 1, 'block', [0, math.nan, 0], [0, 0, 0]))
+    rows.insert(9, (10**9 + 20_000_000 * 9 + 1, 'tool0', [0, 1, 0], [0, 0, 0]))
+    return sorted(rows, key=lambda r: r[0])   # bags are read in log-time order
+
+
+def params_file(tmp_path: Path) -> Path:
+    path = tmp_path / 'params.yaml'
+    path.write_text('/**:\n  ros__parameters:\n'
+                    f'    epsilon: {{fx: {EPS[0]}, fy: {EPS[1]}, tau: {EPS[2]}}}\n'
+                    f'    sensor_pose: {SENSOR["sensor_pose"]}\n    reaction_sign: -1\n    plane: yz\n'
+                    '    frame_id: block\n')
+    return path
+
+
+@pytest.mark.parametrize('fmt', ['sqlite3', 'mcap', 'ros1'])
+@pytest.mark.parametrize('suffix', ['.jsonl', '.csv'])
+def test_replay_equals_the_library(tmp_path, capsys, fmt, suffix):
+    rows = corner_samples()
+    bag = write_bag(tmp_path / 'bag', fmt, rows)
+    out = tmp_path / f'out{suffix}'
+    assert main([str(bag), '--task', TASK, '--params-file', str(params_file(tmp_path)),
+                 '--output', str(out), '--plot', str(tmp_path / 't.png'), '--no-progress']) == 0
+    estimator = Estimator(build_config({'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1],
+                                        'epsilon.tau': EPS[2], **SENSOR, 'frame_id': 'block'}))
+    if suffix == '.jsonl':
+        got = [json.loads(line) for line in out.read_text().splitlines()]
+        statuses = [g['status'] for g in got]
+        lists = [g['compatible'] for g in got]
+        wrenches = [g['wrench'] for g in got]
+    else:
+        with open(out, newline='') as f:
+            got = list(csv.DictReader(f))
+        statuses = [g['status'] for g in got]
+        lists = [g['compatible'].split(';') if g['compatible'] else [] for g in got]
+        wrenches = [[float(g['fx']), float(g['fy']), float(g['tau'])] for g in got]
+    assert len(got) == len(rows)
+    for (_, frame, force, torque), status, names, wrench in zip(rows, statuses, lists, wrenches):
+        outcome = estimator.process(frame, force, torque)
+        assert status == (outcome.skipped or 'ok')
+        assert names == list(outcome.compatible)
+        if status == 'ok':
+            assert wrench == pytest.approx(outcome.wrench.tolist())
+    assert statuses.count('non_finite') == 1 and statuses.count('frame_mismatch') == 1
+    assert (tmp_path / 't.png').stat().st_size > 1000
+    assert 'samples' in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason='shared real bags not present')
+@pytest.mark.parametrize(('name', 'count'), [('ur3_wrench.bag', 7718), ('ur3_wrench_noforces.bag', 2462),
+                                             ('hebi_bag.bag', 2946)])
+def test_real_bags_replay_with_matching_counts(tmp_path, capsys, name, count):
+    out = tmp_path / 'out.jsonl'
+    assert main([str(SHARED / name), '--task', TASK, '--output', str(out), '--no-progress']) == 0
+    assert len(out.read_text().splitlines()) == count
+    assert f'{count} samples, {count} classified' in capsys.readouterr().out
+
+
+SCRIPT = Path(sys.executable).parent / 'contact_state_replay'
+
+
+@pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed')
+def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_path):
+    rows = corner_samples(n_per=1)
+    bag = write_bag(tmp_path / 'bag', 'mcap', rows)
+    offline = tmp_path / 'offline.jsonl'
+    assert main([str(bag), '--task', TASK, '--params-file', str(params_file(tmp_path)),
+                 '--output', str(offline), '--no-progress']) == 0
+    expected = [json.loads(line) for line in offline.read_text().splitlines()]
+    expected = [e for e in expected if e['status'] == 'ok']
+
+    context = new_context()
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        overrides = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2],
+                     **SENSOR, 'frame_id': 'block'}
+        node = ContactStateEstimatorNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()])
+        executor.add_node(node)
+        probe = Probe(context, executor)
+        proc = subprocess.Popen([str(SCRIPT), str(bag), '--publish', 'wrench', '--wait', '20'],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
+        probe.spin_until(lambda: proc.poll() is not None and len(probe.results) >= len(expected), 30)
+        out, _ = proc.communicate(timeout=30)
+        probe.spin_until(lambda: len(probe.results) >= len(expected), 5)
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    assert proc.returncode == 0, out
+    assert f'published {len(rows)} messages' in out
+    assert node.stats.received == len(rows)
+    assert [r['compatible'] for r in probe.results] == [e['compatible'] for e in expected]
+    assert [r['stamp'] for r in probe.results] == [e['stamp'] for e in expected]
+
+
+def test_cli_error_paths(tmp_path, capsys):
+    good = write_bag(tmp_path / 'good', 'sqlite3', corner_samples(1), others={'/w2': corner_samples(1)[:2]})
+    cases = [
+        ([str(tmp_path / 'missing.bag'), '--task', TASK], 'no such bag'),
+        ([str(good), '--task', TASK], 'choose one with --topic'),
+        ([str(good), '--task', TASK, '--topic', '/nope'], "no topic '/nope'"),
+        ([str(good), '--topic', '/w2'], 'no task: give --task'),
+        ([str(good), '--task', TASK, '--topic', '/w2', '--output', str(tmp_path / 'x.txt')], 'must end in .csv or .jsonl'),
+        ([str(good), '--task', str(tmp_path / 'none.yaml'), '--topic', '/w2'], 'cannot read task file'),
+        ([str(good), '--task', TASK, '--topic', '/w2', '--params-file', str(tmp_path / 'none.yaml')], 'cannot read'),
+        ([str(good), '--topic', '/w2', '--publish', '--rate', '0'], '--rate must be > 0'),
+    ]
+    bad_params = tmp_path / 'bad_params.yaml'
+    bad_params.write_text('/**:\n  ros__parameters:\n    epsilon: {fx: -1.0}\n')
+    cases.append(([str(good), '--task', TASK, '--topic', '/w2', '--params-file', str(bad_params)],
+                  'epsilon.fx must be finite and > 0'))
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert message in err and 'Traceback' not in err, (argv, err)
