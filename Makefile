@@ -23,7 +23,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check contact_state_estimator test setup.py
+	$(BIN)/ruff check contact_state_estimator test setup.py docs
 	$(BIN)/mypy contact_state_estimator
 
 clean:

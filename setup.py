@@ -41,6 +41,8 @@ setup(
             'contact_state_classify = contact_state_estimator.tools.classify:main',
             'contact_state_demo = contact_state_estimator.tools.demo:main',
             'contact_state_replay = contact_state_estimator.tools.replay:main',
+            'contact_state_explicit = contact_state_estimator.tools.explicit:main',
+            'contact_state_plot = contact_state_estimator.tools.plot:main',
             'contact_state_tune = contact_state_estimator.tools.tune:main',
         ],
     },

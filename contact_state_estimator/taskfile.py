@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
-from shapely.geometry import Polygon
 import yaml
 
 from .contact import BasicContact
 from .errors import TaskError
+from .geometric import explicit_from_geometric
 from .task import Situation, Task
+from .validation import Where, check_simple, parse_points
 
 #: Task files larger than this are refused.
 MAX_FILE_BYTES = 1 << 20
@@ -41,45 +42,6 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                     None, None, f'duplicate key {key!r}', key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
-
-
-class _Where:
-    """The file being read, for error messages."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, path: str, what: str, value: Any = None, show: bool = True) -> NoReturn:
-        shown = f' (got {value!r})' if show else ''
-        raise TaskError(f'{self.source}: {path}: {what}{shown}')
-
-    def mapping(self, value: Any, path: str) -> dict[Any, Any]:
-        if not isinstance(value, dict):
-            self.fail(path, 'expected a mapping', value)
-        return value
-
-    def keys(self, value: dict[Any, Any], path: str, allowed: set[str], required: set[str]) -> None:
-        for key in value:
-            if key not in allowed:
-                self.fail(f'{path}.{key}' if path else str(key),
-                          f'unknown key; expected one of {sorted(allowed)}', key)
-        for key in sorted(required - set(value)):
-            self.fail(f'{path}.{key}' if path else key, 'missing required key', show=False)
-
-    def name(self, value: Any, path: str) -> str:
-        if not isinstance(value, str) or not value.strip():
-            self.fail(path, 'expected a non-empty name', value)
-        return value
-
-    def number(self, value: Any, path: str, minimum: float | None = None) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(path, 'expected a number', value)
-        number = float(value)
-        if not math.isfinite(number):
-            self.fail(path, 'expected a finite number', value)
-        if minimum is not None and number < minimum:
-            self.fail(path, f'must be >= {minimum:g}', value)
-        return number
 
 
 def parse_yaml(text: str, source: str) -> Any:
@@ -116,28 +78,14 @@ def load_task(path: str | Path) -> Task:
     return task_from_dict(parse_yaml(read_text(path), source), source)
 
 
-def _point(where: _Where, value: Any, path: str) -> list[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        where.fail(path, 'expected a point [x, y]', value)
-    return [where.number(v, f'{path}[{i}]') for i, v in enumerate(value)]
-
-
-def parse_region(where: _Where, value: Any, path: str) -> np.ndarray:
+def parse_region(where: Where, value: Any, path: str) -> np.ndarray:
     """A point, a segment or a convex polygon (returned counter-clockwise)."""
     if not isinstance(value, (list, tuple)) or not value:
         where.fail(path, 'expected a list of 1 or more points [[x, y], ...]', value)
-    pts = np.array([_point(where, p, f'{path}[{i}]') for i, p in enumerate(value)])
-    for i in range(len(pts)):
-        for j in range(i):
-            if np.array_equal(pts[i], pts[j]):
-                where.fail(f'{path}[{i}]', f'repeats point {j}', value[i])
+    pts = parse_points(where, value, path)
     if len(pts) <= 2:
         return pts
-    if np.linalg.matrix_rank(pts - pts[0]) < 2:
-        where.fail(path, 'polygon has zero area (all points on one line)', value)
-    polygon = Polygon(pts)
-    if not polygon.exterior.is_simple or not polygon.is_valid:
-        where.fail(path, 'polygon is self-intersecting', value)
+    polygon = check_simple(where, pts, value, path)
     if not polygon.exterior.is_ccw:
         pts = pts[::-1]
     edges = np.roll(pts, -1, axis=0) - pts
@@ -149,7 +97,7 @@ def parse_region(where: _Where, value: Any, path: str) -> np.ndarray:
     return pts[sorted(keep)]
 
 
-def _contact(where: _Where, name: str, value: Any, path: str) -> BasicContact:
+def _contact(where: Where, name: str, value: Any, path: str) -> BasicContact:
     spec = where.mapping(value, path)
     where.keys(spec, path, CONTACT_KEYS, {'region', 'normal'})
     region = parse_region(where, spec['region'], f'{path}.region')
@@ -163,7 +111,7 @@ def _contact(where: _Where, name: str, value: Any, path: str) -> BasicContact:
     return BasicContact(name, region, normal, friction, spread)
 
 
-def _situation(where: _Where, name: str, value: Any, path: str, known: set[str]) -> Situation:
+def _situation(where: Where, name: str, value: Any, path: str, known: set[str]) -> Situation:
     if value is None:
         value = []
     if not isinstance(value, list):
@@ -182,8 +130,10 @@ def _situation(where: _Where, name: str, value: Any, path: str, known: set[str])
 
 def task_from_dict(data: Any, source: str = '<task>') -> Task:
     """Validate a parsed task file and build the :class:`Task`."""
-    where = _Where(source)
+    where = Where(source)
     top = where.mapping(data, '(top level)')
+    if 'moving' in top:   # the geometric form
+        top = explicit_from_geometric(top, where)
     where.keys(top, '', TOP_KEYS, {'task', 'basic_contacts', 'situations'})
     name = where.name(top['task'], 'task')
     frame_id = top.get('frame_id', '')

@@ -1,47 +1,38 @@
 # A rectangular block (80 mm x 60 mm) held by the robot and pushed down and
 # to the left into a corner formed by the floor and a 20 mm high step.
-# Everything is expressed in the block's frame: origin O at the block's
-# centre, x to the right, y up.  Torque is about O: tau = x*fy - y*fx.
+# Geometric form: the basic contacts are derived from the polygons and the
+# uncertainty (docs/geometric.md).  `contact_state_explicit` writes the
+# equivalent explicit form (config/tasks/block_in_corner_explicit.yaml).
 #
-#   v4 +-----------+ v3        Block vertices: v1 (-0.04, -0.03), v2 (0.04, -0.03),
-#      |     O     |                           v3 (0.04, 0.03),   v4 (-0.04, 0.03).
-#  T ->|           |           Step: vertical face at x = -0.04 below its top
-#   ###|           |           vertex T, nominally at (-0.04, -0.01) on the
-#   ###+-----------+ v2        block's left edge; top face at y = -0.01.
-#   ###v1 ~~~~~~~~~~~~~~ floor Floor: y = -0.03 at the nominal (seated) pose.
+# Task frame: the block's, origin O at its centre, x right, y up.  The static
+# parts are drawn where they are when the block is seated in the corner.
 #
-# Uncertainty: +-2 mm in position, which gives each vertex contact a 4 mm
-# square region; the step's top vertex slides along the block's left edge
-# (a segment region).  Friction 0.25 everywhere; static surface normals are
-# known to +-0.02 rad in the block's frame (orientation uncertainty).
+#   v4 +-----------+ v3      moving (block): v1 (-0.04,-0.03), v2 (0.04,-0.03),
+#      |     O     |                         v3 (0.04, 0.03),  v4 (-0.04, 0.03)
+#  T ->|           |         edges: 0 bottom, 1 right, 2 top, 3 left
+#  ####|           |         step:  its vertical face is edge 1, its top face edge 2,
+#  ####+-----------+ v2             and its top vertex T = (-0.04, -0.01) is vertex 2
+#  ####v1 ~~~~~~~~~~~~~~~~   floor: its top face (y = -0.03) is edge 2
 task: block_in_corner
 frame_id: block
 description: block pushed into a floor-step corner, 5 basic contacts, 19 situations
+moving:
+  polygon: [[-0.04, -0.03], [0.04, -0.03], [0.04, 0.03], [-0.04, 0.03]]
+static:
+  floor:
+    polygon: [[-0.04, -0.1], [0.2, -0.1], [0.2, -0.03], [-0.04, -0.03]]
+  step:
+    polygon: [[-0.2, -0.1], [-0.04, -0.1], [-0.04, -0.01], [-0.2, -0.01]]
+uncertainty:
+  position: 0.002      # m, each axis, of the static parts relative to the block
+  orientation: 0.02    # rad
+friction: 0.25
 basic_contacts:
-  v1_floor:        # block vertex v1 on the floor; force on the block points up
-    region: [[-0.042, -0.032], [-0.038, -0.032], [-0.038, -0.028], [-0.042, -0.028]]
-    normal: 1.5707963267948966
-    friction: 0.25
-    normal_uncertainty: 0.02
-  v2_floor:        # block vertex v2 on the floor
-    region: [[0.038, -0.032], [0.042, -0.032], [0.042, -0.028], [0.038, -0.028]]
-    normal: 1.5707963267948966
-    friction: 0.25
-    normal_uncertainty: 0.02
-  v1_wall:         # block vertex v1 against the step's vertical face; force points +x
-    region: [[-0.042, -0.032], [-0.038, -0.032], [-0.038, -0.028], [-0.042, -0.028]]
-    normal: 0.0
-    friction: 0.25
-    normal_uncertainty: 0.02
-  t_left:          # step top vertex T on the block's left edge (edge-vertex contact)
-    region: [[-0.04, -0.013], [-0.04, -0.007]]
-    normal: 0.0
-    friction: 0.25
-  v1_step:         # block vertex v1 on the step's top face (the block over the step)
-    region: [[-0.042, -0.032], [-0.038, -0.032], [-0.038, -0.028], [-0.042, -0.028]]
-    normal: 1.5707963267948966
-    friction: 0.25
-    normal_uncertainty: 0.02
+  v1_floor: {vertex: [moving, 0], edge: [floor, 2]}    # block vertex v1 on the floor
+  v2_floor: {vertex: [moving, 1], edge: [floor, 2]}    # block vertex v2 on the floor
+  v1_wall: {vertex: [moving, 0], edge: [step, 1]}      # v1 against the step's vertical face
+  t_left: {vertex: [step, 2], edge: [moving, 3]}       # step top vertex T on the block's left edge
+  v1_step: {vertex: [moving, 0], edge: [step, 2]}      # v1 on the step's top face
 situations:
   free: []
   v1_on_floor: [v1_floor]

@@ -28,6 +28,7 @@ from ..taskfile import load_task
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
+WARM_UP = 2**31 - 1   #: header.stamp.sec of the hand-shake sample
 
 
 def _node_command() -> list[str]:
@@ -60,11 +61,16 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
     labels: dict[int, str] = {}
     hits = 0
 
+    warmed_up = False
+
     def show(msg: Any) -> None:
-        nonlocal hits
+        nonlocal hits, warmed_up
         result = json.loads(msg.data)
-        results.append(result)
         index = int(result['stamp']['sec'])
+        if index == WARM_UP:
+            warmed_up = True
+            return
+        results.append(result)
         label = labels.get(index, '?')
         ok = label in result['compatible']
         hits += ok
@@ -85,7 +91,16 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
         if pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
             print('error: the node did not come up', file=out)
             return 1
-        executor.spin_once(timeout_sec=0.5)   # let discovery settle both ways
+        # Discovery completes on each side at its own time: send a warm-up sample until
+        # its result comes back, so that no sample of the stream is lost.
+        while not warmed_up and time.monotonic() < deadline:
+            pub.publish(wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], task.frame_id, sec=WARM_UP))
+            end_wait = time.monotonic() + 0.2
+            while not warmed_up and time.monotonic() < end_wait:
+                executor.spin_once(timeout_sec=0.05)
+        if not warmed_up:
+            print('error: no answer from the node', file=out)
+            return 1
         print(f'feeding {len(samples)} wrenches of task {task.name!r} at {rate:g} Hz', file=out)
         period = 1.0 / rate
         next_time = time.monotonic()

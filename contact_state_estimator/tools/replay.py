@@ -26,6 +26,8 @@ from ..paramsfile import load_params_file
 from .timeline import Timeline
 
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
+#: Publish mode: seconds to wait after a subscriber appears, for discovery to finish on its side.
+SETTLE = 0.5
 
 
 @dataclass
@@ -111,6 +113,8 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
             time.sleep(0.05)
         if pub.get_subscription_count() == 0:
             print(f'warning: nobody subscribes to {topic!r}; publishing anyway', file=out)
+        else:
+            time.sleep(SETTLE)   # the subscriber may see this publisher a little later than we see it
         start_wall: float | None = None
         start_bag = 0
         for chunk in bag.chunks():

@@ -1,0 +1,93 @@
+"""Validation helpers shared by the task-file readers: errors name file, key and value."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NoReturn
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from .errors import TaskError
+
+
+class Where:
+    """The file being read, for error messages."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, what: str, value: Any = None, show: bool = True) -> NoReturn:
+        """Raise TaskError: file, key path, what is wrong, and the value."""
+        shown = f' (got {value!r})' if show else ''
+        raise TaskError(f'{self.source}: {path}: {what}{shown}')
+
+    def mapping(self, value: Any, path: str) -> dict[Any, Any]:
+        """``value`` if it is a mapping."""
+        if not isinstance(value, dict):
+            self.fail(path, 'expected a mapping', value)
+        return value
+
+    def keys(self, value: dict[Any, Any], path: str, allowed: set[str], required: set[str]) -> None:
+        """Refuse unknown keys and missing required ones."""
+        for key in value:
+            if key not in allowed:
+                self.fail(f'{path}.{key}' if path else str(key),
+                          f'unknown key; expected one of {sorted(allowed)}', key)
+        for key in sorted(required - set(value)):
+            self.fail(f'{path}.{key}' if path else key, 'missing required key', show=False)
+
+    def name(self, value: Any, path: str) -> str:
+        """``value`` if it is a non-empty string."""
+        if not isinstance(value, str) or not value.strip():
+            self.fail(path, 'expected a non-empty name', value)
+        return value
+
+    def number(self, value: Any, path: str, minimum: float | None = None) -> float:
+        """``value`` as a finite float, at least ``minimum`` if given."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(path, 'expected a number', value)
+        number = float(value)
+        if not math.isfinite(number):
+            self.fail(path, 'expected a finite number', value)
+        if minimum is not None and number < minimum:
+            self.fail(path, f'must be >= {minimum:g}', value)
+        return number
+
+
+def parse_point(where: Where, value: Any, path: str) -> list[float]:
+    """A point [x, y] of two finite numbers."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        where.fail(path, 'expected a point [x, y]', value)
+    return [where.number(v, f'{path}[{i}]') for i, v in enumerate(value)]
+
+
+def parse_points(where: Where, value: Any, path: str) -> np.ndarray:
+    """A non-empty list of distinct points [[x, y], ...]."""
+    if not isinstance(value, (list, tuple)) or not value:
+        where.fail(path, 'expected a list of 1 or more points [[x, y], ...]', value)
+    pts = np.array([parse_point(where, p, f'{path}[{i}]') for i, p in enumerate(value)])
+    for i in range(len(pts)):
+        for j in range(i):
+            if np.array_equal(pts[i], pts[j]):
+                where.fail(f'{path}[{i}]', f'repeats point {j}', value[i])
+    return pts
+
+
+def check_simple(where: Where, pts: np.ndarray, value: Any, path: str) -> Polygon:
+    """The polygon of ``pts`` (3 or more points), if it has area and does not cross itself."""
+    if len(pts) < 3:
+        where.fail(path, 'a polygon needs at least 3 points', value)
+    if np.linalg.matrix_rank(pts - pts[0]) < 2:
+        where.fail(path, 'polygon has zero area (all points on one line)', value)
+    polygon = Polygon(pts)
+    if not polygon.exterior.is_simple or not polygon.is_valid:
+        where.fail(path, 'polygon is self-intersecting', value)
+    return polygon
+
+
+def parse_polygon(where: Where, value: Any, path: str) -> np.ndarray:
+    """A simple polygon (convex or not), vertex order kept as given."""
+    pts = parse_points(where, value, path)
+    check_simple(where, pts, value, path)
+    return pts
