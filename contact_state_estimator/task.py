@@ -15,6 +15,11 @@ from .contact import BasicContact
 from .domains import Domain, Key, build_domains
 from .errors import TaskError
 from .kernel import Kernel
+from .separating import SeparatingAxisKernel
+
+#: The per-piece test: the paper's conditions (8)-(16), or the separating-axis test.
+ENGINES = ('separating_axis', 'paper')
+DEFAULT_ENGINE = 'separating_axis'
 
 
 @dataclass(frozen=True)
@@ -75,23 +80,38 @@ class Task:
         except KeyError as exc:
             raise TaskError(f'{name}: situation names unknown contact {exc.args[0]!r}') from None
         self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
-        self._kernel = Kernel(self.domains, self._targets)
+        self._kernels: dict[str, Kernel | SeparatingAxisKernel] = {}
+
+    def _kernel(self, engine: str | None) -> Kernel | SeparatingAxisKernel:
+        name = engine or DEFAULT_ENGINE
+        if name not in self._kernels:
+            if name == 'paper':
+                self._kernels[name] = Kernel(self.domains, self._targets)
+            elif name == 'separating_axis':
+                self._kernels[name] = SeparatingAxisKernel(self.domains, self._targets)
+            else:
+                raise ValueError(f'engine must be one of {ENGINES}, got {engine!r}')
+        return self._kernels[name]
 
     @property
     def situation_names(self) -> list[str]:
         """Situation names in file order."""
         return [s.name for s in self.situations]
 
-    def classify(self, wrench: ArrayLike, eps: ArrayLike) -> list[str]:
-        """Names of the situations compatible with ``wrench`` measured to ``eps``."""
-        row = _wrench_array(np.reshape(np.asarray(wrench, dtype=np.float64), (1, -1)))[0]
-        flags = self._kernel.evaluate(row[None, :], validate_epsilon(eps))[0]
+    def classify(self, wrench: ArrayLike, eps: ArrayLike, engine: str | None = None) -> list[str]:
+        """Names of the situations compatible with ``wrench`` measured to ``eps``.
+
+        ``engine``: 'separating_axis' (default) or 'paper' (conditions (8)-(16));
+        both are exact and give the same answer.
+        """
+        row = _wrench_array(np.reshape(np.asarray(wrench, dtype=np.float64), (1, -1)))
+        flags = self._kernel(engine).evaluate(row, validate_epsilon(eps))[0]
         return [s.name for s, ok in zip(self.situations, flags) if ok]
 
-    def classify_batch(self, wrenches: ArrayLike, eps: ArrayLike) -> BoolArray:
+    def classify_batch(self, wrenches: ArrayLike, eps: ArrayLike, engine: str | None = None) -> BoolArray:
         """``(N, S)`` booleans: row i, column j is situation j for wrench i."""
         array = _wrench_array(wrenches)
-        return self._kernel.evaluate(array, validate_epsilon(eps))
+        return self._kernel(engine).evaluate(array, validate_epsilon(eps))
 
     def seen_from(self, to_task: ArrayLike) -> Task:
         """The task for wrenches measured in another frame, ``w_task = to_task @ w``.
@@ -103,7 +123,7 @@ class Task:
         view = copy.copy(self)
         inverse = np.asarray(np.linalg.inv(matrix), dtype=np.float64)
         view.domains = {key: domain.mapped(inverse) for key, domain in self.domains.items()}
-        view._kernel = Kernel(view.domains, self._targets)
+        view._kernels = {}
         return view
 
     @property

@@ -1,7 +1,8 @@
 """Property test: the dual-plane classifier against the LP reference.
 
 Each category builds seeded random tasks around one awkward case and checks
-every (wrench, situation) cell.  Cells within 1e-4 (relative box scale) of
+every (wrench, situation) cell, with both engines (the paper's conditions
+and the separating-axis test).  Cells within 1e-4 (relative box scale) of
 a boundary are excluded and counted.  Run with ``-s`` to see the counts.
 """
 
@@ -15,6 +16,7 @@ from random_tasks import random_contact, random_task, random_wrenches
 from reference import reference_compatible
 
 from contact_state_estimator import Situation, Task
+from contact_state_estimator.task import ENGINES
 
 CELLS_PER_CATEGORY = 1000
 
@@ -63,7 +65,7 @@ def test_classifier_matches_lp_reference(category: str) -> None:
         task = _make(category, rng)
         eps = rng.uniform(0.02, 0.3, 3)
         wrenches = random_wrenches(rng, task, eps, 6)
-        got = task.classify_batch(wrenches, eps)
+        got = {engine: task.classify_batch(wrenches, eps, engine=engine) for engine in ENGINES}
         by_name = {c.name: c for c in task.contacts}
         for i, wrench in enumerate(wrenches):
             for j, situation in enumerate(task.situations):
@@ -73,8 +75,9 @@ def test_classifier_matches_lp_reference(category: str) -> None:
                     excluded += 1
                     continue
                 compatible += ref
-                if ref != bool(got[i, j]):
-                    disagreements.append((situation.name, wrench.tolist(), eps.tolist(), ref))
+                for engine, flags in got.items():
+                    if ref != bool(flags[i, j]):
+                        disagreements.append((engine, situation.name, wrench.tolist(), eps.tolist(), ref))
     print(f'\n{category}: {cells} cells, {compatible} compatible, {excluded} excluded near a '
           f'boundary, {len(disagreements)} disagreements')
     assert not disagreements, disagreements[:5]

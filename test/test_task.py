@@ -133,3 +133,8 @@ def test_lazy_paper_recursion_agrees_with_the_vectorised_kernel(seed):
     batch = task.classify_batch(wrenches, eps)
     for row, wrench in zip(batch, wrenches):
         assert classify_one(task.domains, task.targets, wrench, eps) == row.tolist()
+
+
+def test_unknown_engine_is_refused(floor_task):
+    with pytest.raises(ValueError, match='engine must be one of'):
+        floor_task.classify((0, 1, 0), EPS, engine='fast')

@@ -1,0 +1,90 @@
+"""A faster exact engine: the separating-axis test per convex piece.
+
+The box ``U = [g - e, g + e]`` and a closed convex cone Q are disjoint iff
+some axis ``a`` separates them: ``max_U a.u < min_Q a.q``.
+
+- For a cone, ``min_Q a.q`` is 0 when ``a`` is in Q's dual cone
+  (``a . r >= 0`` for every generator) and minus infinity otherwise.
+- ``max_U a.u = a.g + |a|.e``.
+
+So Q is missed iff ``a.g + |a|.e < 0`` for some valid axis. The
+Minkowski difference ``U - Q`` is a polyhedron whose facet normals are among
+Q's facet normals, the box's face normals ``+-e_k``, and the cross products
+``e_k x r`` of box edges with Q's rays. Trying those (the valid ones) is
+therefore exact, for degenerate and non-pointed cones too.
+
+The pieces, the subset recursion (Proposition 1) and Proposition 5 are
+those of :mod:`.domains`. Only the per-piece test differs from the paper's
+conditions (8)-(16) in :mod:`.kernel`, and both are tested against each other
+and against a linear-programming reference.  Per sample the work is one
+product with the stacked axes and two 0/1 matrix products.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .box import contains_origin
+from .cones import SUPPORT_TOL, BoolArray, ConvexCone, FloatArray
+from .domains import Domain, Key
+
+_AXES = np.eye(3)
+_CHUNK = 8192
+
+
+def separating_axes(piece: ConvexCone) -> FloatArray:
+    """Unit candidate axes that are valid for ``piece`` (in its dual cone)."""
+    crosses = np.cross(_AXES[:, None, :], piece.rays[None, :, :]).reshape(-1, 3)
+    candidates = np.vstack([piece.normals, _AXES, -_AXES, crosses, -crosses])
+    norms = np.linalg.norm(candidates, axis=1)
+    candidates = candidates[norms > 1e-12] / norms[norms > 1e-12, None]
+    valid = np.all(candidates @ piece.generators.T >= -SUPPORT_TOL, axis=1)
+    return np.asarray(np.unique(np.round(candidates[valid], 12), axis=0), dtype=np.float64)
+
+
+class SeparatingAxisKernel:
+    """All pieces' axes stacked; evaluates every target situation at once."""
+
+    def __init__(self, domains: Mapping[Key, Domain], targets: Sequence[Key]) -> None:
+        closure: dict[Key, set[Key]] = {}
+
+        def reach(key: Key) -> set[Key]:
+            if key not in closure:
+                closure[key] = {key}.union(*(reach(c) for c in domains[key].children))
+            return closure[key]
+
+        pieces: list[tuple[Key, ConvexCone]] = [(k, p) for k, d in domains.items() for p in d.pieces]
+        axes: dict[tuple[float, ...], int] = {}
+        membership: list[tuple[int, int]] = []
+        for j, (_, piece) in enumerate(pieces):
+            for axis in separating_axes(piece):
+                index = axes.setdefault(tuple(axis), len(axes))
+                membership.append((index, j))
+        self.axes = np.array(list(axes), dtype=np.float64).reshape(-1, 3)
+        self.member = np.zeros((len(self.axes), len(pieces)), dtype=np.float32)
+        for index, j in membership:
+            self.member[index, j] = 1.0
+        self.piece_target = np.zeros((len(pieces), len(targets)), dtype=np.float32)
+        for t, target in enumerate(targets):
+            for j, (owner, _) in enumerate(pieces):
+                if owner in reach(target):
+                    self.piece_target[j, t] = 1.0
+        self._eps: tuple[float, ...] | None = None
+        self._slack = np.zeros(len(self.axes))
+
+    def evaluate(self, centres: FloatArray, eps: FloatArray) -> BoolArray:
+        """Compatibility of each target, shape ``(N, targets)``."""
+        key = tuple(float(v) for v in eps)
+        if key != self._eps:
+            self._slack = np.abs(self.axes) @ np.asarray(eps, dtype=np.float64)
+            self._eps = key
+        out = np.empty((len(centres), self.piece_target.shape[1]), dtype=bool)
+        for begin in range(0, len(centres), _CHUNK):
+            block = centres[begin:begin + _CHUNK]
+            with np.errstate(over='ignore', invalid='ignore'):
+                separated = ((block @ self.axes.T + self._slack) < 0.0).astype(np.float32) @ self.member
+            meets = (separated == 0).astype(np.float32)
+            out[begin:begin + _CHUNK] = (meets @ self.piece_target > 0) | contains_origin(block, eps)[:, None]
+        return out
