@@ -10,9 +10,10 @@ one in force.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 import json
 import math
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -20,7 +21,7 @@ from numpy.typing import ArrayLike
 from .cones import BoolArray, FloatArray
 from .errors import TaskError
 from .paths import resolve_task_file
-from .sensor import SensorModel, validate_plane, validate_pose, validate_reaction_sign
+from .sensor import PLANES, SensorModel, validate_plane, validate_pose, validate_reaction_sign
 from .task import Task
 from .taskfile import load_task
 
@@ -141,20 +142,24 @@ class Estimator:
         self._view = config.task if sensor.is_identity else config.task.seen_from(sensor.to_task)
         self._eps = config.eps_array
         self._names = config.task.situation_names
+        self._axes = PLANES[sensor.plane]
+        self._to_task_t = sensor.to_task.T
 
     def accepts_frame(self, frame_id: str) -> bool:
         """Whether a sample in ``frame_id`` is to be classified."""
         return not self.config.frame_id or frame_id == self.config.frame_id
 
-    def process(self, frame_id: str, force: ArrayLike, torque: ArrayLike) -> Outcome:
-        """One sample: check it, convert it, classify it."""
-        planar = self.config.sensor.planar(force, torque)
-        wrench = self.config.sensor.task_wrench(planar)
+    def process(self, frame_id: str, force: Sequence[float], torque: Sequence[float]) -> Outcome:
+        """One sample: check it, convert it, classify it (the node's per-message path)."""
+        a, b, normal = self._axes
+        sign = self.config.sensor.reaction_sign
+        planar = np.array([[sign * force[a], sign * force[b], sign * torque[normal]]])
+        wrench = planar[0] @ self._to_task_t
         if not self.accepts_frame(frame_id):
             return Outcome(FRAME_MISMATCH, wrench)
-        if not np.all(np.isfinite(planar)):
+        if not (math.isfinite(planar[0, 0]) and math.isfinite(planar[0, 1]) and math.isfinite(planar[0, 2])):
             return Outcome(NON_FINITE, wrench)
-        flags = self._view.classify_batch(planar[None, :], self._eps)[0]
+        flags = self._view.flags(planar, self._eps)[0]
         return Outcome('', wrench, tuple(n for n, ok in zip(self._names, flags) if ok))
 
     def process_batch(self, forces: ArrayLike, torques: ArrayLike) -> tuple[FloatArray, BoolArray, BoolArray]:
@@ -172,6 +177,12 @@ class Estimator:
 
 def result_json(sec: int, nanosec: int, frame_id: str, task: str,
                 compatible: tuple[str, ...] | list[str]) -> str:
-    """The ``data`` of one published result."""
-    return json.dumps({'stamp': {'sec': int(sec), 'nanosec': int(nanosec)}, 'frame_id': frame_id,
-                       'task': task, 'compatible': list(compatible)})
+    """The ``data`` of one published result (JSON, built by hand: this is the hot path)."""
+    names = ', '.join(_quoted(n) for n in compatible)
+    return (f'{{"stamp": {{"sec": {int(sec)}, "nanosec": {int(nanosec)}}}, "frame_id": {_quoted(frame_id)}, '
+            f'"task": {_quoted(task)}, "compatible": [{names}]}}')
+
+
+@lru_cache(maxsize=4096)
+def _quoted(text: str) -> str:
+    return json.dumps(text)

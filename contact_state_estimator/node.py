@@ -7,6 +7,7 @@ all geometry lives in the library.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import Any
@@ -42,6 +43,13 @@ from .estimator import (
 from .statistics import Statistics
 
 NODE_NAME = 'contact_state_estimator'
+#: Seconds between two warnings of the same kind.
+WARNING_PERIOD = 1.0
+#: qos_profile_sensor_data (best effort, volatile) with a deeper queue, so that bursts at
+#: kHz rates are not dropped; best effort still connects to reliable and best-effort publishers.
+SENSOR_QOS = QoSProfile(
+    history=qos_profile_sensor_data.history, depth=100, reliability=qos_profile_sensor_data.reliability,
+    durability=qos_profile_sensor_data.durability)
 OUTPUT_TOPIC = 'contact_situations'
 INPUT_TOPIC = 'wrench'
 DIAGNOSTICS_TOPIC = '/diagnostics'
@@ -73,13 +81,13 @@ class ContactStateEstimatorNode(Node):
         self._estimator = Estimator(self._config)
         self._pending: EstimatorConfig | None = None
         self.stats = Statistics()
+        self._last_warning: dict[str, float] = {}
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._output = self.create_publisher(
             String, OUTPUT_TOPIC, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self._input = self.create_subscription(WrenchStamped, INPUT_TOPIC, self._on_wrench,
-                                               qos_profile_sensor_data)
+        self._input = self.create_subscription(WrenchStamped, INPUT_TOPIC, self._on_wrench, SENSOR_QOS)
         self._timer = self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(self._describe('started with'))
 
@@ -113,12 +121,26 @@ class ContactStateEstimatorNode(Node):
             self._estimator = Estimator(self._config)
             self.get_logger().info(self._describe('now using'))
 
+    def _warn(self, reason: str, text: str) -> None:
+        """A warning at most once a second per reason.
+
+        The check is done here: rclpy's own ``throttle_duration_sec`` inspects
+        the caller's frame on every call, which costs more than classifying.
+        """
+        now = time.monotonic()
+        if now - self._last_warning.get(reason, -math.inf) >= WARNING_PERIOD:
+            self._last_warning[reason] = now
+            self.get_logger().warning(text)
+
     def _on_wrench(self, msg: WrenchStamped) -> None:
         try:
             self._classify(msg)
         except Exception as exc:  # noqa: BLE001 - the node must outlive any one message
             self.stats.skipped['error'] += 1
-            self.get_logger().error(f'sample dropped: {exc!r}', throttle_duration_sec=1.0)
+            now = time.monotonic()
+            if now - self._last_warning.get('error', -math.inf) >= WARNING_PERIOD:
+                self._last_warning['error'] = now
+                self.get_logger().error(f'sample dropped: {exc!r}')
 
     def _classify(self, msg: WrenchStamped) -> None:
         f, t = msg.wrench.force, msg.wrench.torque
@@ -126,18 +148,15 @@ class ContactStateEstimatorNode(Node):
         outcome = self._estimator.process(msg.header.frame_id, (f.x, f.y, f.z), (t.x, t.y, t.z))
         self.stats.record(outcome, time.perf_counter() - start)
         if outcome.skipped == NON_FINITE:
-            self.get_logger().warning('skipping a wrench with NaN or inf components',
-                                      throttle_duration_sec=1.0)
+            self._warn(NON_FINITE, 'skipping a wrench with NaN or inf components')
             return
         if outcome.skipped == FRAME_MISMATCH:
-            self.get_logger().warning(
-                f"skipping a wrench in frame '{msg.header.frame_id}', expected "
-                f"'{self._config.frame_id}'", throttle_duration_sec=1.0)
+            self._warn(FRAME_MISMATCH, f"skipping a wrench in frame '{msg.header.frame_id}', expected "
+                                       f"'{self._config.frame_id}'")
             return
         if not outcome.compatible:
-            self.get_logger().warning('no contact situation is compatible with the measured wrench '
-                                      '(unexpected contact, or a wrong model or epsilon)',
-                                      throttle_duration_sec=1.0)
+            self._warn('empty', 'no contact situation is compatible with the measured wrench '
+                                '(unexpected contact, or a wrong model or epsilon)')
         stamp = msg.header.stamp
         self._output.publish(String(data=result_json(
             stamp.sec, stamp.nanosec, msg.header.frame_id, self._config.task.name, outcome.compatible)))

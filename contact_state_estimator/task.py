@@ -108,6 +108,13 @@ class Task:
         flags = self._kernel(engine).evaluate(row, validate_epsilon(eps))[0]
         return [s.name for s, ok in zip(self.situations, flags) if ok]
 
+    def flags(self, rows: FloatArray, eps: FloatArray) -> BoolArray:
+        """``classify_batch`` without input checks, for callers that validated already.
+
+        ``rows`` must be a finite ``(N, 3)`` float array and ``eps`` a checked epsilon.
+        """
+        return self._kernel(None).evaluate(rows, eps)
+
     def classify_batch(self, wrenches: ArrayLike, eps: ArrayLike, engine: str | None = None) -> BoolArray:
         """``(N, S)`` booleans: row i, column j is situation j for wrench i."""
         array = _wrench_array(wrenches)

@@ -201,3 +201,12 @@ def test_bad_task_file_at_start_raises(ros, tmp_path):
     with pytest.raises(TaskError, match='cannot read task file'):
         ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter('task_file', value=str(tmp_path / 'missing.yaml'))])
+
+
+def test_result_json_is_valid_json_with_awkward_names():
+    import json
+
+    from contact_state_estimator.estimator import result_json
+    text = result_json(3, 4, 'fr"ame', 'ta\\sk', ['a "b"', 'ü'])
+    assert json.loads(text) == {'stamp': {'sec': 3, 'nanosec': 4}, 'frame_id': 'fr"ame', 'task': 'ta\\sk',
+                                'compatible': ['a "b"', 'ü']}

@@ -1,0 +1,231 @@
+"""Classification benchmarks: prints a markdown table and writes benchmarks/results/latest.md.
+
+Run with ``make bench`` (or ``.venv/bin/python benchmarks/bench.py [--quick] [--no-node]``).
+Every figure is a median and a 99th percentile over N timed calls.
+Candidates and baselines of a section run in the same process, interleaved
+round by round.
+"""
+
+from __future__ import annotations
+
+import argparse
+from itertools import combinations
+import os
+from pathlib import Path
+import platform
+import sys
+import time
+from typing import Callable
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'test'))   # the LP baseline is the test suite's reference
+
+from baselines import NaiveShapely, lp_classify  # noqa: E402
+
+from contact_state_estimator import Situation, Task, load_task  # noqa: E402
+from contact_state_estimator.classifier import classify_one  # noqa: E402
+from contact_state_estimator.synthetic import random_contact, random_wrenches  # noqa: E402
+
+CORNER = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
+EPS = np.array([0.0625, 0.0625, 0.0007])
+RESULTS = ROOT / 'benchmarks' / 'results' / 'latest.md'
+
+
+def machine() -> list[str]:
+    """Header lines naming the machine and the versions."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import scipy
+    import shapely
+    versions = f'numpy {np.__version__}, shapely {shapely.__version__}, scipy {scipy.__version__}'
+    try:
+        from importlib.metadata import version
+        versions += f', rclpy {version("ros-jazzy-rclpy")}'
+    except Exception:  # noqa: BLE001 - rclpy is optional here
+        pass
+    return [f'- machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}',
+            f'- Python {platform.python_version()}; {versions}',
+            f'- date: {time.strftime("%Y-%m-%d %H:%M:%S %Z")}']
+
+
+def interleaved(candidates: dict[str, Callable[[], object]], calls: int, rounds: int = 5) -> dict[str, np.ndarray]:
+    """Per-call seconds of each candidate, alternating candidates round by round."""
+    times: dict[str, list[float]] = {name: [] for name in candidates}
+    per_round = max(1, calls // rounds)
+    for fn in candidates.values():
+        fn()   # warm-up (caches, lazy kernels)
+    for _ in range(rounds):
+        for name, fn in candidates.items():
+            for _ in range(per_round):
+                start = time.perf_counter()
+                fn()
+                times[name].append(time.perf_counter() - start)
+    return {name: np.array(v) for name, v in times.items()}
+
+
+def fmt_time(seconds: float) -> str:
+    """Human units."""
+    if seconds < 1e-3:
+        return f'{seconds * 1e6:.1f} µs'
+    if seconds < 1:
+        return f'{seconds * 1e3:.2f} ms'
+    return f'{seconds:.2f} s'
+
+
+def time_rows(results: dict[str, np.ndarray], reference: str | None = None) -> list[str]:
+    """Table rows: name, median, p99, N and the ratio to ``reference``'s median."""
+    rows = []
+    base = float(np.median(results[reference])) if reference else None
+    for name, t in results.items():
+        median, p99 = float(np.median(t)), float(np.percentile(t, 99))
+        ratio = f'{median / base:.1f}×' if base else ''
+        rows.append(f'| {name} | {fmt_time(median)} | {fmt_time(p99)} | {len(t)} | {ratio} |')
+    return rows
+
+
+def one_contact_task() -> Task:
+    corner = load_task(CORNER)
+    contact = next(c for c in corner.contacts if c.name == 'v2_floor')
+    return Task('one_contact', [contact], [Situation('v2_on_floor', ('v2_floor',))])
+
+
+def random_200(rng: np.random.Generator) -> Task:
+    contacts = [random_contact(rng, f'c{i}', kind) for i, kind in
+                enumerate(['point', 'segment', 'triangle', 'point', 'segment', 'quad', 'point', 'segment',
+                           'ray', 'point', 'segment'])]
+    situations = [Situation('free', ())]
+    for size in (1, 2, 3):
+        situations += [Situation('+'.join(c), c) for c in combinations([c.name for c in contacts], size)]
+    return Task('random_200', contacts, situations[:200])
+
+
+def section_single(quick: bool) -> list[str]:
+    rng = np.random.default_rng(1)
+    corner = load_task(CORNER)
+    tasks = {'1 situation, 1 contact': one_contact_task(), 'corner, 19 situations': corner,
+             'random, 200 situations': random_200(rng)}
+    lines = ['## 1. One sample: `Task.classify`', '',
+             '| task / engine | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
+    calls = 300 if quick else 3000
+    for label, task in tasks.items():
+        w = random_wrenches(rng, task, EPS, 1)[0]
+        results = interleaved({
+            f'{label}: separating_axis': lambda t=task, w=w: t.classify(w, EPS),
+            f'{label}: paper (8)-(16), vectorised': lambda t=task, w=w: t.classify(w, EPS, engine='paper'),
+            f'{label}: paper, lazy recursion with memo': lambda t=task, w=w: classify_one(t.domains, t.targets, w, EPS),
+        }, calls)
+        lines += time_rows(results, f'{label}: separating_axis')
+    # Baselines on the corner task (slow: fewer calls).
+    samples = random_wrenches(rng, corner, EPS, 8)
+    naive = NaiveShapely(corner)
+    state = {'i': 0}
+
+    def next_sample() -> np.ndarray:
+        state['i'] = (state['i'] + 1) % len(samples)
+        return samples[state['i']]
+
+    base = interleaved({
+        'corner: separating_axis': lambda: corner.classify(next_sample(), EPS),
+        'corner: naive shapely (U\' and G\' rebuilt per sample)': lambda: naive.classify(next_sample(), EPS),
+        'corner: LP (scipy linprog per situation)': lambda: lp_classify(corner, next_sample(), EPS),
+    }, 10 if quick else 40, rounds=2)
+    lines += ['', 'Baselines, same samples, interleaved:', '',
+              '| corner task | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
+    lines += time_rows(base, 'corner: separating_axis')
+    return lines
+
+
+def section_batch(quick: bool) -> list[str]:
+    corner = load_task(CORNER)
+    rng = np.random.default_rng(2)
+    lines = ['## 2. Batch: `Task.classify_batch` on the corner task', '',
+             '| N | engine | median samples/s | p99 time per batch | runs |', '|---|---|---|---|---|']
+    sizes = [1000, 10000, 100000] if quick else [1000, 10000, 100000, 1000000]
+    for n in sizes:
+        wrenches = random_wrenches(rng, corner, EPS, min(n, 20000))
+        wrenches = np.resize(wrenches, (n, 3))
+        runs = 3 if n >= 1000000 or quick else 7
+        engines = {'separating_axis': lambda w=wrenches: corner.classify_batch(w, EPS)}
+        if n <= (10000 if quick else 100000):
+            engines['paper'] = lambda w=wrenches: corner.classify_batch(w, EPS, engine='paper')
+        results = interleaved(engines, runs, rounds=runs)
+        for name, t in results.items():
+            lines.append(f'| {n:.0e} | {name} | {n / float(np.median(t)):,.0f} | {fmt_time(float(np.percentile(t, 99)))} | '
+                         f'{len(t)} |')
+    return lines
+
+
+def section_scaling(quick: bool) -> list[str]:
+    rng = np.random.default_rng(3)
+    big = random_200(rng)
+    lines = ['## 3. Scaling', '', 'Time per sample against the number of situations (prefixes of the '
+             'random 200-situation task). "no memo" runs the lazy recursion afresh for each situation, so '
+             'shared subsets are re-tested.', '',
+             '| situations | separating_axis | paper, vectorised | lazy, shared memo | lazy, no memo | memo gain |',
+             '|---|---|---|---|---|---|']
+    calls = 100 if quick else 600
+    for count in (1, 10, 50, 100, 200):
+        task = Task('prefix', big.contacts, big.situations[:count])
+        w = random_wrenches(rng, task, EPS, 1)[0]
+        targets = task.targets
+        results = interleaved({
+            'sat': lambda t=task, w=w: t.classify(w, EPS),
+            'paper': lambda t=task, w=w: t.classify(w, EPS, engine='paper'),
+            'memo': lambda t=task, w=w, ks=targets: classify_one(t.domains, ks, w, EPS),
+            'nomemo': lambda t=task, w=w, ks=targets: [classify_one(t.domains, [k], w, EPS) for k in ks],
+        }, calls)
+        med = {k: float(np.median(v)) for k, v in results.items()}
+        lines.append(f'| {count} | {fmt_time(med["sat"])} | {fmt_time(med["paper"])} | {fmt_time(med["memo"])} | '
+                     f'{fmt_time(med["nomemo"])} | {med["nomemo"] / med["memo"]:.1f}× |')
+    lines += ['', 'Time per sample against contacts per situation (20 situations of exactly k of 6 '
+              'random contacts):', '',
+              '| contacts per situation | separating_axis | paper, vectorised | lazy, shared memo |',
+              '|---|---|---|---|']
+    contacts = [random_contact(rng, f'c{i}', kind) for i, kind in
+                enumerate(['point', 'segment', 'triangle', 'segment', 'point', 'quad'])]
+    for k in (1, 2, 3, 4):
+        combos = list(combinations([c.name for c in contacts], k))[:20]
+        task = Task(f'k{k}', contacts, [Situation('+'.join(c), c) for c in combos])
+        w = random_wrenches(rng, task, EPS, 1)[0]
+        results = interleaved({
+            'sat': lambda t=task, w=w: t.classify(w, EPS),
+            'paper': lambda t=task, w=w: t.classify(w, EPS, engine='paper'),
+            'memo': lambda t=task, w=w: classify_one(t.domains, t.targets, w, EPS),
+        }, calls)
+        med = {name: float(np.median(v)) for name, v in results.items()}
+        lines.append(f'| {k} | {fmt_time(med["sat"])} | {fmt_time(med["paper"])} | {fmt_time(med["memo"])} |')
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='fewer calls (a smoke run, not for figures)')
+    parser.add_argument('--no-node', action='store_true', help='skip the node benchmark')
+    parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node rate')
+    parser.add_argument('--output', type=Path, default=RESULTS)
+    args = parser.parse_args(argv)
+    lines = ['# contact_state_estimator benchmark', '', *machine(), '']
+    for section in (section_single, section_batch, section_scaling):
+        lines += section(args.quick) + ['']
+        print(f'done: {section.__name__}', file=sys.stderr)
+    if not args.no_node:
+        from node_bench import section_node
+        lines += section_node(args.node_duration) + ['']
+    text = '\n'.join(lines)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(text, encoding='utf-8')
+    print(text)
+    print(f'\nwritten to {args.output}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
