@@ -24,15 +24,14 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from .cones import FloatArray
+from .errors import BagError
+
+__all__ = ['BagError', 'WrenchBag', 'WrenchChunk']
 
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 JAZZY = get_typestore(Stores.ROS2_JAZZY)
 NOETIC = get_typestore(Stores.ROS1_NOETIC)
 ROS1_WRENCH_MD5 = NOETIC.generate_msgdef(WRENCH)[1]
-
-
-class BagError(ValueError):
-    """A bag that cannot be used, with a message naming it and why."""
 
 
 @dataclass

@@ -7,3 +7,7 @@ class TaskError(ValueError):
     The message names the file (when there is one), the key path and the
     offending value.
     """
+
+
+class BagError(ValueError):
+    """A bag that cannot be used, with a message naming it and why."""

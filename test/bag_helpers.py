@@ -33,26 +33,16 @@ def write_bag(path: Path, fmt: str, samples: Iterable[Sample], topic: str = '/wr
     topics = {topic: list(samples), **{k: list(v) for k, v in (others or {}).items()}}
     if fmt == 'ros1':
         path = path.with_suffix('.bag')
-        with Writer1(path) as writer:
-            conns = {name: writer.add_connection(name, WRENCH, typestore=NOETIC) for name in topics}
-            if string_topic:
-                sconn = writer.add_connection(string_topic, 'std_msgs/msg/String', typestore=NOETIC)
-                writer.write(sconn, 1, NOETIC.serialize_ros1(NOETIC.types['std_msgs/msg/String'](data='x'),
-                                                             'std_msgs/msg/String'))
-            for name, rows in topics.items():
-                for t_ns, frame, force, torque in rows:
-                    writer.write(conns[name], t_ns, NOETIC.serialize_ros1(
-                        make_wrench(NOETIC, t_ns, frame, force, torque), WRENCH))
-        return path
-    plugin = StoragePlugin.MCAP if fmt == 'mcap' else StoragePlugin.SQLITE3
-    with Writer2(path, version=9, storage_plugin=plugin) as writer:
-        conns = {name: writer.add_connection(name, WRENCH, typestore=JAZZY) for name in topics}
+        store, serialize, writer_cm = NOETIC, NOETIC.serialize_ros1, Writer1(path)
+    else:
+        plugin = StoragePlugin.MCAP if fmt == 'mcap' else StoragePlugin.SQLITE3
+        store, serialize, writer_cm = JAZZY, JAZZY.serialize_cdr, Writer2(path, version=9, storage_plugin=plugin)
+    with writer_cm as writer:
+        conns = {name: writer.add_connection(name, WRENCH, typestore=store) for name in topics}
         if string_topic:
-            sconn = writer.add_connection(string_topic, 'std_msgs/msg/String', typestore=JAZZY)
-            writer.write(sconn, 1, JAZZY.serialize_cdr(JAZZY.types['std_msgs/msg/String'](data='x'),
-                                                       'std_msgs/msg/String'))
+            sconn = writer.add_connection(string_topic, 'std_msgs/msg/String', typestore=store)
+            writer.write(sconn, 1, serialize(store.types['std_msgs/msg/String'](data='x'), 'std_msgs/msg/String'))
         for name, rows in topics.items():
             for t_ns, frame, force, torque in rows:
-                writer.write(conns[name], t_ns, JAZZY.serialize_cdr(
-                    make_wrench(JAZZY, t_ns, frame, force, torque), WRENCH))
+                writer.write(conns[name], t_ns, serialize(make_wrench(store, t_ns, frame, force, torque), WRENCH))
     return path

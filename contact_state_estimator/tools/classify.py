@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
+from contextlib import ExitStack
 import csv
 from dataclasses import dataclass, field
 import json
@@ -16,6 +17,7 @@ import numpy as np
 from ..errors import TaskError
 from ..task import Task, validate_epsilon
 from ..taskfile import load_task
+from . import exit_code
 
 COLUMNS = ('fx', 'fy', 'tau')
 CHUNK = 4096
@@ -127,26 +129,18 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (2 for a bad task, epsilon or input)."""
     args = build_parser().parse_args(argv)
-    try:
-        task = load_task(args.task)
-        eps = validate_epsilon(args.epsilon, '--epsilon')
-        source = open(args.input, newline='', encoding='utf-8') if args.input else sys.stdin
-        try:
-            sink = open(args.output, 'w', encoding='utf-8') if args.output else sys.stdout
-            try:
-                summary = classify_csv(task, list(eps), source, sink, sys.stderr)
-            finally:
-                if args.output:
-                    sink.close()
-        finally:
-            if args.input:
-                source.close()
-    except TaskError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
-        return 2
+    return exit_code(lambda: run(args))
+
+
+def run(args: argparse.Namespace) -> int:
+    """The tool, from parsed arguments; raises TaskError or OSError."""
+    task = load_task(args.task)
+    eps = validate_epsilon(args.epsilon, '--epsilon')
+    with ExitStack() as files:
+        source = (files.enter_context(open(args.input, newline='', encoding='utf-8')) if args.input
+                  else sys.stdin)
+        sink = files.enter_context(open(args.output, 'w', encoding='utf-8')) if args.output else sys.stdout
+        summary = classify_csv(task, list(eps), source, sink, sys.stderr)
     if args.summary:
         print('\n'.join(summary.lines(task)), file=sys.stderr)
     return 0

@@ -9,10 +9,10 @@ from typing import Any, Sequence
 
 import yaml
 
-from ..errors import TaskError
 from ..geometric import explicit_from_geometric
 from ..taskfile import parse_yaml, read_text, task_from_dict
 from ..validation import Where
+from . import exit_code
 
 
 def explicit_text(path: str | Path) -> str:
@@ -36,16 +36,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('task', help='task YAML file (geometric or explicit form)')
     parser.add_argument('-o', '--output', help='write here (default: standard output)')
     args = parser.parse_args(argv)
-    try:
+
+    def run() -> int:
         text = explicit_text(args.task)
-    except TaskError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    if args.output:
-        Path(args.output).write_text(text, encoding='utf-8')
-    else:
-        sys.stdout.write(text)
-    return 0
+        if args.output:
+            Path(args.output).write_text(text, encoding='utf-8')
+        else:
+            sys.stdout.write(text)
+        return 0
+
+    return exit_code(run)
 
 
 if __name__ == '__main__':

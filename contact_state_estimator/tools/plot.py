@@ -30,6 +30,7 @@ from ..geometric import MOVING
 from ..task import Task, validate_epsilon
 from ..taskfile import load_task, parse_yaml, read_text
 from ..validation import Where, parse_polygon
+from . import exit_code
 
 SHEETS = (1, -1)
 
@@ -206,13 +207,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if (args.wrench is None) != (args.epsilon is None):
         parser.error('--wrench and --epsilon go together')
-    try:
+    def run() -> int:
         panels = render(args.task, args.output, args.wrench, args.epsilon, args.situations)
-    except TaskError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    print(f'wrote {args.output} ({panels} panels)')
-    return 0
+        print(f'wrote {args.output} ({panels} panels)')
+        return 0
+
+    return exit_code(run)
 
 
 if __name__ == '__main__':

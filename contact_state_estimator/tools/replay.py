@@ -19,10 +19,11 @@ from typing import IO, Any, Sequence, TextIO
 import numpy as np
 from tqdm import tqdm
 
-from ..bags import BagError, WrenchBag, WrenchChunk
+from ..bags import WrenchBag, WrenchChunk
 from ..errors import TaskError
 from ..estimator import FRAME_MISMATCH, NON_FINITE, Estimator, build_config
 from ..paramsfile import load_params_file
+from . import exit_code
 from .timeline import Timeline
 
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
@@ -199,14 +200,7 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit code 2 for a bad bag, task, params file or argument."""
     args = build_parser().parse_args(argv)
-    try:
-        return run(args)
-    except (BagError, TaskError) as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
-        return 2
+    return exit_code(lambda: run(args))
 
 
 if __name__ == '__main__':

@@ -20,12 +20,13 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from ..bags import BagError, WrenchBag
+from ..bags import WrenchBag
 from ..cones import FloatArray
 from ..errors import TaskError
 from ..estimator import Estimator, EstimatorConfig, build_config
 from ..paramsfile import load_params_file
 from ..sensor import PLANES, SensorModel
+from . import exit_code
 
 AXES = ('fx', 'fy', 'tau')
 UNITS = ('N', 'N', 'N*m')
@@ -303,14 +304,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit code 2 for a bad input."""
     args = build_parser().parse_args(argv)
-    try:
-        return estimate(args, sys.stdout) if args.command == 'estimate' else sweep(args, sys.stdout)
-    except (BagError, TaskError) as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
-        return 2
+    command = estimate if args.command == 'estimate' else sweep
+    return exit_code(lambda: command(args, sys.stdout))
 
 
 if __name__ == '__main__':
