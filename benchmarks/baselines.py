@@ -9,8 +9,9 @@ from shapely.geometry import Polygon
 from contact_state_estimator import Task
 from contact_state_estimator.box import contains_origin, vertices
 from contact_state_estimator.cones import ConvexCone
+from contact_state_estimator.domains import closure
 from contact_state_estimator.dual import sheet_polygon
-from contact_state_estimator.tools.plot import closure, view_radius
+from contact_state_estimator.tools.plot import view_radius
 
 
 def lp_classify(task: Task, wrench: np.ndarray, eps: np.ndarray) -> list[str]:
@@ -48,7 +49,7 @@ class NaiveShapely:
                 if len(u) < 3:
                     continue
                 u_poly = Polygon(u)
-                for key in closure(self.task, target):
+                for key in closure(self.task.domains, target):
                     for piece in self.task.domains[key].pieces:
                         cone = ConvexCone.from_generators(piece.generators)   # rebuilt every call
                         poly = sheet_polygon(cone.normals, sheet, self.radius)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import combinations, product
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -85,6 +85,18 @@ def _face_rays(key: Key, pieces: tuple[ConvexCone, ...]) -> FloatArray:
             if extra:
                 rays.append(np.array(extra))
     return np.vstack(rays) if rays else np.zeros((0, 3))
+
+
+def closure(domains: Mapping[Key, Domain], key: Key) -> set[Key]:
+    """``key`` and every domain below it through children: G'_S is the union of their E'."""
+    seen: set[Key] = set()
+    pending = [key]
+    while pending:
+        k = pending.pop()
+        if k not in seen:
+            seen.add(k)
+            pending.extend(domains[k].children)
+    return seen
 
 
 def build_domains(contacts: Sequence[BasicContact], situations: Iterable[Key]) -> dict[Key, Domain]:

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from .box import EDGES, VERTEX_SIGNS, contains_origin, rays_hit
 from .cones import BoolArray, FloatArray
-from .domains import Domain, Key
+from .domains import Domain, Key, closure
 
 IntArray = NDArray[np.intp]
 
@@ -48,17 +48,12 @@ class Kernel:
 
     def __init__(self, domains: Mapping[Key, Domain], targets: Sequence[Key]) -> None:
         self.order = sorted(domains, key=lambda k: (len(k), sorted(k)))
-        position = {key: i for i, key in enumerate(self.order)}
-        self.children = [np.array([position[c] for c in domains[k].children], dtype=np.intp)
-                         for k in self.order]
         self.sizes = np.array([len(k) for k in self.order], dtype=np.intp)
         # reach[d, j]: domain d is target j or one of its (transitive) children.
-        reach = np.zeros((len(self.order), len(self.order)), dtype=bool)
-        for i, children in enumerate(self.children):   # children come first in order
-            reach[i, i] = True
-            for c in children:
-                reach[:, i] |= reach[:, c]
-        self.reach = reach[:, [position[k] for k in targets]].astype(np.float32)
+        position = {key: i for i, key in enumerate(self.order)}
+        self.reach = np.zeros((len(self.order), len(targets)), dtype=np.float32)
+        for j, target in enumerate(targets):
+            self.reach[[position[k] for k in closure(domains, target)], j] = 1.0
 
         normals: list[FloatArray] = []
         starts: list[int] = []

@@ -121,15 +121,20 @@ class ContactStateEstimatorNode(Node):
             self._estimator = Estimator(self._config)
             self.get_logger().info(self._describe('now using'))
 
-    def _warn(self, reason: str, text: str) -> None:
-        """A warning at most once a second per reason.
+    def _due(self, reason: str) -> bool:
+        """True at most once a second per reason (the throttle of warnings and errors).
 
         The check is done here: rclpy's own ``throttle_duration_sec`` inspects
         the caller's frame on every call, which costs more than classifying.
         """
         now = time.monotonic()
-        if now - self._last_warning.get(reason, -math.inf) >= WARNING_PERIOD:
-            self._last_warning[reason] = now
+        if now - self._last_warning.get(reason, -math.inf) < WARNING_PERIOD:
+            return False
+        self._last_warning[reason] = now
+        return True
+
+    def _warn(self, reason: str, text: str) -> None:
+        if self._due(reason):
             self.get_logger().warning(text)
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
@@ -137,9 +142,7 @@ class ContactStateEstimatorNode(Node):
             self._classify(msg)
         except Exception as exc:  # noqa: BLE001 - the node must outlive any one message
             self.stats.skipped['error'] += 1
-            now = time.monotonic()
-            if now - self._last_warning.get('error', -math.inf) >= WARNING_PERIOD:
-                self._last_warning['error'] = now
+            if self._due('error'):
                 self.get_logger().error(f'sample dropped: {exc!r}')
 
     def _classify(self, msg: WrenchStamped) -> None:

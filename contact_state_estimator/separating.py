@@ -28,7 +28,7 @@ import numpy as np
 
 from .box import contains_origin
 from .cones import SUPPORT_TOL, BoolArray, ConvexCone, FloatArray
-from .domains import Domain, Key
+from .domains import Domain, Key, closure
 
 _AXES = np.eye(3)
 _CHUNK = 8192
@@ -48,13 +48,6 @@ class SeparatingAxisKernel:
     """All pieces' axes stacked; evaluates every target situation at once."""
 
     def __init__(self, domains: Mapping[Key, Domain], targets: Sequence[Key]) -> None:
-        closure: dict[Key, set[Key]] = {}
-
-        def reach(key: Key) -> set[Key]:
-            if key not in closure:
-                closure[key] = {key}.union(*(reach(c) for c in domains[key].children))
-            return closure[key]
-
         pieces: list[tuple[Key, ConvexCone]] = [(k, p) for k, d in domains.items() for p in d.pieces]
         axes: dict[tuple[float, ...], int] = {}
         membership: list[tuple[int, int]] = []
@@ -68,8 +61,9 @@ class SeparatingAxisKernel:
             self.member[index, j] = 1.0
         self.piece_target = np.zeros((len(pieces), len(targets)), dtype=np.float32)
         for t, target in enumerate(targets):
+            below = closure(domains, target)
             for j, (owner, _) in enumerate(pieces):
-                if owner in reach(target):
+                if owner in below:
                     self.piece_target[j, t] = 1.0
         self._eps: tuple[float, ...] | None = None
         self._slack = np.zeros(len(self.axes))

@@ -23,7 +23,7 @@ from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 from ..cones import ConvexCone, FloatArray
-from ..domains import Key
+from ..domains import closure
 from ..dual import sheet_points, sheet_polygon
 from ..errors import TaskError
 from ..geometric import MOVING
@@ -33,18 +33,6 @@ from ..validation import Where, parse_polygon
 from . import exit_code
 
 SHEETS = (1, -1)
-
-
-def closure(task: Task, key: Key) -> list[Key]:
-    """The domains whose union is G'_S: S and all its recursive subsets."""
-    seen: list[Key] = []
-    pending = [key]
-    while pending:
-        k = pending.pop()
-        if k not in seen:
-            seen.append(k)
-            pending.extend(task.domains[k].children)
-    return seen
 
 
 def view_radius(task: Task) -> float:
@@ -156,7 +144,7 @@ def render(task_path: str, output: str, wrench: Sequence[float] | None = None,
             ax = fig.add_subplot(grid[row, col + k])
             panels += 1
             areas = []
-            for key in closure(task, targets[name]):
+            for key in closure(task.domains, targets[name]):
                 for piece in task.domains[key].pieces:
                     outline, area = _piece_outline(piece, sheet, radius)
                     if area and len(outline) >= 3:
