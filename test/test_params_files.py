@@ -18,23 +18,19 @@ EXPECTED = {
 }
 
 
-def start_with(*files: Path) -> ContactStateEstimatorNode:
-    context = new_context()
-    args = ['--ros-args', '-p', f'task_file:={TASK}']
+@pytest.fixture(scope='module')
+def context():
+    """One context for the file: nodes come and go, the DDS participant stays."""
+    ctx = new_context()
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def start_with(context, *files: Path, task: str | None = str(TASK)) -> ContactStateEstimatorNode:
+    args = ['--ros-args'] + (['-p', f'task_file:={task}'] if task else [])
     for f in files:
         args += ['--params-file', str(f)]
-    try:
-        node = ContactStateEstimatorNode(context=context, cli_args=args)
-    except Exception:
-        rclpy.try_shutdown(context=context)
-        raise
-    node.context_to_close = context
-    return node
-
-
-def stop(node):
-    node.destroy_node()
-    rclpy.try_shutdown(context=node.context_to_close)
+    return ContactStateEstimatorNode(context=context, cli_args=args)
 
 
 def test_there_is_a_preset_for_each_listed_sensor():
@@ -42,24 +38,21 @@ def test_there_is_a_preset_for_each_listed_sensor():
 
 
 @pytest.mark.parametrize('preset', PRESETS, ids=lambda p: p.name)
-def test_preset_is_accepted_and_documents_itself(preset):
+def test_preset_is_accepted_and_documents_itself(context, preset):
     text = preset.read_text()
     assert 'Source:' in text and 'noise' in text and 'drift' in text
-    node = start_with(preset)
+    node = start_with(context, preset)
     try:
         assert node.config.eps == pytest.approx(EXPECTED[preset.name])
     finally:
-        stop(node)
+        node.destroy_node()
 
 
-def test_example_params_file_combines_task_and_sensor(monkeypatch, tmp_path):
+def test_example_params_file_combines_task_and_sensor(context, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)   # task_file is relative: found in the installed/source config
-    context = new_context()
-    node = ContactStateEstimatorNode(context=context, cli_args=[
-        '--ros-args', '--params-file', str(ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml')])
+    node = start_with(context, ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml', task=None)
     try:
         assert node.config.task.name == 'block_in_corner'
         assert node.config.eps == pytest.approx((0.0625, 0.0625, 0.000665))
     finally:
         node.destroy_node()
-        rclpy.try_shutdown(context=context)
