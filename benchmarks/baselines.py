@@ -7,10 +7,10 @@ from reference import box_scale
 from shapely.geometry import Polygon
 
 from contact_state_estimator import Task
-from contact_state_estimator.box import contains_origin, vertices
-from contact_state_estimator.cones import ConvexCone
-from contact_state_estimator.domains import closure
-from contact_state_estimator.dual import sheet_polygon
+from contact_state_estimator.geometry.box import contains_origin, vertices
+from contact_state_estimator.geometry.cones import ConvexCone
+from contact_state_estimator.geometry.domains import closure
+from contact_state_estimator.geometry.dual import sheet_polygon
 from contact_state_estimator.tools.plot import view_radius
 
 

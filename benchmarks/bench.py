@@ -25,8 +25,8 @@ sys.path.insert(0, str(ROOT / 'test'))   # the LP baseline is the test suite's r
 from baselines import NaiveShapely, lp_classify  # noqa: E402
 
 from contact_state_estimator import Situation, Task, load_task  # noqa: E402
-from contact_state_estimator.classifier import classify_one  # noqa: E402
-from contact_state_estimator.synthetic import random_contact, random_wrenches  # noqa: E402
+from contact_state_estimator.engines.lazy_paper import classify_one  # noqa: E402
+from contact_state_estimator.tasks.synthetic import random_contact, random_wrenches  # noqa: E402
 
 CORNER = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 EPS = np.array([0.0625, 0.0625, 0.0007])

@@ -74,7 +74,7 @@ def run_rate(rate: float, duration: float) -> dict[str, float]:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from contact_state_estimator.ros_io import wrench_msg
+    from contact_state_estimator.ros.ros_io import wrench_msg
 
     env = os.environ.copy()
     env.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 30))

@@ -3,10 +3,10 @@
 The pure library: no ROS imports here.  See README.md for the model.
 """
 
-from .contact import BasicContact
 from .errors import TaskError
-from .task import Situation, Task, validate_epsilon
-from .taskfile import load_task, task_from_dict
+from .geometry.contact import BasicContact
+from .tasks.task import Situation, Task, validate_epsilon
+from .tasks.taskfile import load_task, task_from_dict
 
 __all__ = ['BasicContact', 'Situation', 'Task', 'TaskError', 'load_task', 'task_from_dict',
            'validate_epsilon']

@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contact_state_estimator import load_task  # noqa: E402
-from contact_state_estimator.geometric import arc_hull, reachable  # noqa: E402
+from contact_state_estimator.tasks.geometric import arc_hull, reachable  # noqa: E402
 from contact_state_estimator.tools.plot import render  # noqa: E402
 
 

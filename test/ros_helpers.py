@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from contact_state_estimator.ros_io import wrench_msg  # noqa: F401 - re-exported for the tests
+from contact_state_estimator.ros.ros_io import wrench_msg  # noqa: F401 - re-exported for the tests
 
 
 class Probe:

@@ -25,9 +25,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .box import EDGES, contains_origin, rays_hit, vertices
-from .cones import BoolArray, FloatArray
-from .domains import Domain, Key
+from ..geometry.box import EDGES, contains_origin, rays_hit, vertices
+from ..geometry.cones import BoolArray, FloatArray
+from ..geometry.domains import Domain, Key
 
 
 def test_domain(domain: Domain, centres: FloatArray, eps: FloatArray, corners: FloatArray) -> BoolArray:

@@ -27,9 +27,9 @@ from typing import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .box import EDGES, VERTEX_SIGNS, contains_origin, rays_hit
-from .cones import BoolArray, FloatArray
-from .domains import Domain, Key, closure
+from ..geometry.box import EDGES, VERTEX_SIGNS, contains_origin, rays_hit
+from ..geometry.cones import BoolArray, FloatArray
+from ..geometry.domains import Domain, Key, closure
 
 IntArray = NDArray[np.intp]
 

@@ -26,9 +26,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .box import contains_origin
-from .cones import SUPPORT_TOL, BoolArray, ConvexCone, FloatArray
-from .domains import Domain, Key, closure
+from ..geometry.box import contains_origin
+from ..geometry.cones import SUPPORT_TOL, BoolArray, ConvexCone, FloatArray
+from ..geometry.domains import Domain, Key, closure
 
 _AXES = np.eye(3)
 _CHUNK = 8192

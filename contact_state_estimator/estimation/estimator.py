@@ -18,12 +18,12 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .cones import BoolArray, FloatArray
-from .errors import TaskError
-from .paths import resolve_task_file
+from ..errors import TaskError
+from ..geometry.cones import BoolArray, FloatArray
+from ..tasks.paths import resolve_task_file
+from ..tasks.task import Task
+from ..tasks.taskfile import load_task
 from .sensor import PLANES, SensorModel, validate_plane, validate_pose, validate_reaction_sign
-from .task import Task
-from .taskfile import load_task
 
 #: Largest accepted epsilon component (a sanity bound for the parameter range).
 EPSILON_MAX = 1e6

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .cones import FloatArray
+from ..geometry.cones import FloatArray
 
 PLANES: dict[str, tuple[int, int, int]] = {'xy': (0, 1, 2), 'yz': (1, 2, 0), 'zx': (2, 0, 1)}
 

@@ -23,8 +23,8 @@ from rosbags.rosbag2 import ReaderError as Reader2Error
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
-from .cones import FloatArray
-from .errors import BagError
+from ..errors import BagError
+from ..geometry.cones import FloatArray
 
 __all__ = ['BagError', 'WrenchBag', 'WrenchChunk']
 

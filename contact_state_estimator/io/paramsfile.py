@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .errors import TaskError
-from .taskfile import parse_yaml, read_text
+from ..errors import TaskError
+from ..tasks.taskfile import parse_yaml, read_text
 
 NODE_NAME = 'contact_state_estimator'
 

@@ -27,8 +27,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_msgs.msg import String
 
-from .errors import TaskError
-from .estimator import (
+from ..errors import TaskError
+from ..estimation.estimator import (
     DEFAULTS,
     EPSILON_MAX,
     FRAME_MISMATCH,
@@ -40,7 +40,7 @@ from .estimator import (
     build_config,
     result_json,
 )
-from .statistics import Statistics
+from ..estimation.statistics import Statistics
 
 NODE_NAME = 'contact_state_estimator'
 #: Seconds between two warnings of the same kind.

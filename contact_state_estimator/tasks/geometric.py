@@ -32,7 +32,7 @@ import numpy as np
 from shapely.geometry import LineString, MultiPoint, Point
 from shapely.geometry.base import BaseGeometry
 
-from .cones import FloatArray
+from ..geometry.cones import FloatArray
 from .validation import Where, parse_polygon
 
 MOVING = 'moving'

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 import sys
 
-from .errors import TaskError
+from ..errors import TaskError
 
 PACKAGE = 'contact_state_estimator'
 
@@ -16,7 +16,7 @@ def task_search_dirs() -> list[Path]:
     prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
     prefixes.append(sys.prefix)
     dirs = [Path(p) / 'share' / PACKAGE / 'config' / 'tasks' for p in prefixes]
-    dirs.append(Path(__file__).resolve().parents[1] / 'config' / 'tasks')  # editable / source use
+    dirs.append(Path(__file__).resolve().parents[2] / 'config' / 'tasks')  # editable / source use
     unique: list[Path] = []
     for d in dirs:
         if d not in unique:

@@ -8,8 +8,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .cones import FloatArray
-from .contact import BasicContact
+from ..geometry.cones import FloatArray
+from ..geometry.contact import BasicContact
 from .task import Situation, Task
 
 

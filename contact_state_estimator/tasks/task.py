@@ -10,12 +10,12 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .cones import BoolArray, FloatArray
-from .contact import BasicContact
-from .domains import Domain, Key, build_domains
-from .errors import TaskError
-from .kernel import Kernel
-from .separating import SeparatingAxisKernel
+from ..engines.paper import Kernel
+from ..engines.separating_axis import SeparatingAxisKernel
+from ..errors import TaskError
+from ..geometry.cones import BoolArray, FloatArray
+from ..geometry.contact import BasicContact
+from ..geometry.domains import Domain, Key, build_domains
 
 #: The per-piece test: the paper's conditions (8)-(16), or the separating-axis test.
 ENGINES = ('separating_axis', 'paper')

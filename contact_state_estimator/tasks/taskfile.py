@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .contact import BasicContact
-from .errors import TaskError
+from ..errors import TaskError
+from ..geometry.contact import BasicContact
 from .geometric import explicit_from_geometric
 from .task import Situation, Task
 from .validation import Where, check_simple, parse_points

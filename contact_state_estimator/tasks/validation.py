@@ -8,7 +8,7 @@ from typing import Any, NoReturn
 import numpy as np
 from shapely.geometry import Polygon
 
-from .errors import TaskError
+from ..errors import TaskError
 
 
 class Where:

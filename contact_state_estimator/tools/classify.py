@@ -15,8 +15,8 @@ from typing import Iterator, Sequence, TextIO
 import numpy as np
 
 from ..errors import TaskError
-from ..task import Task, validate_epsilon
-from ..taskfile import load_task
+from ..tasks.task import Task, validate_epsilon
+from ..tasks.taskfile import load_task
 from . import exit_code
 
 COLUMNS = ('fx', 'fy', 'tau')

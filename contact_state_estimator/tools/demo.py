@@ -22,9 +22,9 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from ..paths import resolve_task_file
-from ..synthetic import labelled_samples
-from ..taskfile import load_task
+from ..tasks.paths import resolve_task_file
+from ..tasks.synthetic import labelled_samples
+from ..tasks.taskfile import load_task
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
@@ -50,7 +50,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
     from std_msgs.msg import String  # noqa: PLC0415
 
-    from ..ros_io import wrench_msg  # noqa: PLC0415
+    from ..ros.ros_io import wrench_msg  # noqa: PLC0415
 
     task = load_task(resolve_task_file(task_file))
     samples = labelled_samples(np.random.default_rng(2026), task, np.asarray(eps), per_situation)

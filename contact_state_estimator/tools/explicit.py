@@ -9,9 +9,9 @@ from typing import Any, Sequence
 
 import yaml
 
-from ..geometric import explicit_from_geometric
-from ..taskfile import parse_yaml, read_text, task_from_dict
-from ..validation import Where
+from ..tasks.geometric import explicit_from_geometric
+from ..tasks.taskfile import parse_yaml, read_text, task_from_dict
+from ..tasks.validation import Where
 from . import exit_code
 
 

@@ -22,14 +22,14 @@ import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
-from ..cones import ConvexCone, FloatArray
-from ..domains import closure
-from ..dual import sheet_points, sheet_polygon
 from ..errors import TaskError
-from ..geometric import MOVING
-from ..task import Task, validate_epsilon
-from ..taskfile import load_task, parse_yaml, read_text
-from ..validation import Where, parse_polygon
+from ..geometry.cones import ConvexCone, FloatArray
+from ..geometry.domains import closure
+from ..geometry.dual import sheet_points, sheet_polygon
+from ..tasks.geometric import MOVING
+from ..tasks.task import Task, validate_epsilon
+from ..tasks.taskfile import load_task, parse_yaml, read_text
+from ..tasks.validation import Where, parse_polygon
 from . import exit_code
 
 SHEETS = (1, -1)

@@ -19,10 +19,10 @@ from typing import IO, Any, Sequence, TextIO
 import numpy as np
 from tqdm import tqdm
 
-from ..bags import WrenchBag, WrenchChunk
 from ..errors import TaskError
-from ..estimator import FRAME_MISMATCH, NON_FINITE, Estimator, build_config
-from ..paramsfile import load_params_file
+from ..estimation.estimator import FRAME_MISMATCH, NON_FINITE, Estimator, build_config
+from ..io.bags import WrenchBag, WrenchChunk
+from ..io.paramsfile import load_params_file
 from . import exit_code
 from .timeline import Timeline
 
@@ -101,7 +101,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
     import rclpy  # noqa: PLC0415 - only publish mode needs ROS
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
-    from ..ros_io import wrench_msg  # noqa: PLC0415
+    from ..ros.ros_io import wrench_msg  # noqa: PLC0415
 
     rclpy.init()
     sent = 0

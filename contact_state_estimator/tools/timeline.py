@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cones import BoolArray, FloatArray
+from ..geometry.cones import BoolArray, FloatArray
 
 
 class Timeline:

@@ -20,12 +20,12 @@ from typing import Any, Sequence, TextIO
 
 import numpy as np
 
-from ..bags import WrenchBag
-from ..cones import FloatArray
 from ..errors import TaskError
-from ..estimator import Estimator, EstimatorConfig, build_config
-from ..paramsfile import load_params_file
-from ..sensor import PLANES, SensorModel
+from ..estimation.estimator import Estimator, EstimatorConfig, build_config
+from ..estimation.sensor import PLANES, SensorModel
+from ..geometry.cones import FloatArray
+from ..io.bags import WrenchBag
+from ..io.paramsfile import load_params_file
 from . import exit_code
 
 AXES = ('fx', 'fy', 'tau')

@@ -16,7 +16,7 @@ from random_tasks import random_contact, random_task, random_wrenches
 from reference import reference_compatible
 
 from contact_state_estimator import Situation, Task
-from contact_state_estimator.task import ENGINES
+from contact_state_estimator.tasks.task import ENGINES
 
 CELLS_PER_CATEGORY = 1000
 

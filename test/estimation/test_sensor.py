@@ -8,7 +8,12 @@ from random_tasks import random_task, random_wrenches
 from reference import reference_compatible
 
 from contact_state_estimator import BasicContact
-from contact_state_estimator.sensor import SensorModel, validate_plane, validate_pose, validate_reaction_sign
+from contact_state_estimator.estimation.sensor import (
+    SensorModel,
+    validate_plane,
+    validate_pose,
+    validate_reaction_sign,
+)
 
 
 @pytest.mark.parametrize(('plane', 'expected'), [

@@ -1,6 +1,6 @@
 import numpy as np
 
-from contact_state_estimator.box import EDGES, VERTEX_SIGNS, contains_origin, rays_hit, vertices
+from contact_state_estimator.geometry.box import EDGES, VERTEX_SIGNS, contains_origin, rays_hit, vertices
 
 
 def test_box_has_8_vertices_and_12_edges_along_one_axis():

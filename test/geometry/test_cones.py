@@ -2,7 +2,7 @@ from helpers import nearly
 import numpy as np
 import pytest
 
-from contact_state_estimator.cones import ConvexCone, cone_sum
+from contact_state_estimator.geometry.cones import ConvexCone, cone_sum
 
 
 def cone(*gens):

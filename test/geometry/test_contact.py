@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from contact_state_estimator import BasicContact
-from contact_state_estimator.synthetic import sample_point
+from contact_state_estimator.tasks.synthetic import sample_point
 
 
 def test_direction_range_is_normal_plus_minus_friction_and_uncertainty():

@@ -1,7 +1,7 @@
 import math
 
 from contact_state_estimator import BasicContact
-from contact_state_estimator.domains import build_domains, children_of
+from contact_state_estimator.geometry.domains import build_domains, children_of
 
 
 def test_children_are_subsets_of_size_min_n_minus_1_and_3():

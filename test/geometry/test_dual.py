@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from contact_state_estimator.dual import dual_point, wrench_direction
+from contact_state_estimator.geometry.dual import dual_point, wrench_direction
 
 
 def test_dual_point_is_at_inverse_distance_on_the_normal():
@@ -29,7 +29,7 @@ def test_round_trip():
 
 
 def test_clip_square_by_half_planes():
-    from contact_state_estimator.dual import clip_square
+    from contact_state_estimator.geometry.dual import clip_square
     # x >= 0 and y >= 0 within |x|, |y| <= 2: the square [0, 2]^2.
     poly = clip_square(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), 2.0)
     assert sorted(map(tuple, np.round(poly, 9))) == [(0, 0), (0, 2), (2, 0), (2, 2)]
@@ -37,8 +37,8 @@ def test_clip_square_by_half_planes():
 
 
 def test_sheet_polygon_of_a_cone_around_a_direction():
-    from contact_state_estimator.cones import ConvexCone
-    from contact_state_estimator.dual import sheet_points, sheet_polygon
+    from contact_state_estimator.geometry.cones import ConvexCone
+    from contact_state_estimator.geometry.dual import sheet_points, sheet_polygon
     # Directions near (0, 1, 2) (a vertical force through x = 2): dual point (-0.5, 0) on sheet +1.
     gens = np.array([[0.1, 1, 2], [-0.1, 1, 2], [0, 1, 2.2], [0, 1, 1.8]], float)
     cone = ConvexCone.from_generators(gens)

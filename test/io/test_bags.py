@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from rosbags.rosbag1 import Writer as Writer1
 
-from contact_state_estimator.bags import BagError, WrenchBag
+from contact_state_estimator.io.bags import BagError, WrenchBag
 
-SHARED = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'real'
+SHARED = Path(__file__).resolve().parents[3] / 'shared' / 'data' / 'real'
 FORMATS = ['sqlite3', 'mcap', 'ros1']
 SAMPLES = [(10**9 + 10**7 * i, 'block', (i, -i, 0.5), (0.1, 0.2, 0.01 * i)) for i in range(25)]
 

@@ -14,12 +14,12 @@ from rclpy.parameter import Parameter
 from ros_helpers import Probe, new_context, wrench_msg
 
 from contact_state_estimator import TaskError, load_task
-from contact_state_estimator.estimator import FRAME_MISMATCH, NON_FINITE
-from contact_state_estimator.node import ContactStateEstimatorNode
-from contact_state_estimator.sensor import SensorModel
-from contact_state_estimator.synthetic import labelled_samples
+from contact_state_estimator.estimation.estimator import FRAME_MISMATCH, NON_FINITE
+from contact_state_estimator.estimation.sensor import SensorModel
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
+from contact_state_estimator.tasks.synthetic import labelled_samples
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
 EPS = (0.0625, 0.0625, 0.0007)
 
@@ -206,7 +206,7 @@ def test_bad_task_file_at_start_raises(ros, tmp_path):
 def test_result_json_is_valid_json_with_awkward_names():
     import json
 
-    from contact_state_estimator.estimator import result_json
+    from contact_state_estimator.estimation.estimator import result_json
     text = result_json(3, 4, 'fr"ame', 'ta\\sk', ['a "b"', 'ü'])
     assert json.loads(text) == {'stamp': {'sec': 3, 'nanosec': 4}, 'frame_id': 'fr"ame', 'task': 'ta\\sk',
                                 'compatible': ['a "b"', 'ü']}

@@ -14,7 +14,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import Probe, new_context, wrench_msg
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = Path(sys.executable).parent / 'contact_state_estimator'
 pytestmark = pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed in this Python')
 

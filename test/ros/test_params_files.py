@@ -6,9 +6,9 @@ import pytest
 import rclpy
 from ros_helpers import new_context
 
-from contact_state_estimator.node import ContactStateEstimatorNode
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 PRESETS = sorted((ROOT / 'config' / 'sensors').glob('*.yaml'))
 EXPECTED = {

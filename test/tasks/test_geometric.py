@@ -9,10 +9,10 @@ import pytest
 from shapely.geometry import Point
 
 from contact_state_estimator import TaskError, load_task
-from contact_state_estimator.geometric import reachable
+from contact_state_estimator.tasks.geometric import reachable
 from contact_state_estimator.tools.explicit import explicit_text
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 BASE = textwrap.dedent('''\
     task: t

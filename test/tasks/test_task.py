@@ -8,9 +8,9 @@ import pytest
 from random_tasks import random_task, random_wrenches
 
 from contact_state_estimator import BasicContact, Situation, Task, TaskError, load_task
-from contact_state_estimator.synthetic import sample_wrench
+from contact_state_estimator.tasks.synthetic import sample_wrench
 
-CORNER = Path(__file__).resolve().parents[1] / 'config' / 'tasks' / 'block_in_corner.yaml'
+CORNER = Path(__file__).resolve().parents[2] / 'config' / 'tasks' / 'block_in_corner.yaml'
 EPS = (0.05, 0.05, 0.01)
 
 
@@ -125,7 +125,7 @@ def test_corner_task_shape_and_its_own_wrenches():
 
 @pytest.mark.parametrize('seed', range(6))
 def test_lazy_paper_recursion_agrees_with_the_vectorised_kernel(seed):
-    from contact_state_estimator.classifier import classify_one
+    from contact_state_estimator.engines.lazy_paper import classify_one
     rng = np.random.default_rng(400 + seed)
     task = random_task(rng, n_contacts=4, opposed=seed % 2 == 1, max_size=4)
     eps = rng.uniform(0.02, 0.3, 3)

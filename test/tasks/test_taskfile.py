@@ -6,7 +6,7 @@ import textwrap
 import pytest
 
 from contact_state_estimator import TaskError, load_task
-from contact_state_estimator.taskfile import MAX_FILE_BYTES
+from contact_state_estimator.tasks.taskfile import MAX_FILE_BYTES
 
 GOOD = textwrap.dedent('''\
     task: t

@@ -9,7 +9,7 @@ import pytest
 from contact_state_estimator import load_task
 from contact_state_estimator.tools.classify import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
 EXAMPLE = ROOT / 'config' / 'examples' / 'block_in_corner_wrenches.csv'
 EPS = ['0.0625', '0.0625', '0.0007']

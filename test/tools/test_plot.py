@@ -7,7 +7,7 @@ import pytest
 
 from contact_state_estimator.tools.plot import main, render
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GEOMETRIC = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
 EXPLICIT = str(ROOT / 'config' / 'tasks' / 'block_in_corner_explicit.yaml')
 

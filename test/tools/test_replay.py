@@ -19,14 +19,14 @@ from rclpy.parameter import Parameter
 from ros_helpers import Probe, new_context
 
 from contact_state_estimator import load_task
-from contact_state_estimator.estimator import Estimator, build_config
-from contact_state_estimator.node import ContactStateEstimatorNode
-from contact_state_estimator.synthetic import labelled_samples
+from contact_state_estimator.estimation.estimator import Estimator, build_config
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
+from contact_state_estimator.tasks.synthetic import labelled_samples
 from contact_state_estimator.tools.replay import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
-SHARED = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'real'
+SHARED = Path(__file__).resolve().parents[3] / 'shared' / 'data' / 'real'
 EPS = (0.0625, 0.0625, 0.0007)
 SENSOR = {'sensor_pose': [0.01, -0.02, 0.3], 'reaction_sign': -1, 'plane': 'yz'}
 
@@ -34,7 +34,7 @@ SENSOR = {'sensor_pose': [0.01, -0.02, 0.3], 'reaction_sign': -1, 'plane': 'yz'}
 def corner_samples(n_per=2, seed=3):
     """Bag rows: model wrenches of every situation, as a sensor with SENSOR would report them."""
     task = load_task(TASK)
-    from contact_state_estimator.sensor import SensorModel
+    from contact_state_estimator.estimation.sensor import SensorModel
     model = SensorModel(tuple(SENSOR['sensor_pose']), SENSOR['reaction_sign'], SENSOR['plane'])
     rows = []
     for i, (_, w) in enumerate(labelled_samples(np.random.default_rng(seed), task, np.array(EPS), n_per)):

@@ -11,13 +11,13 @@ import rclpy
 from ros_helpers import new_context
 
 from contact_state_estimator import load_task
-from contact_state_estimator.node import ContactStateEstimatorNode
-from contact_state_estimator.synthetic import sample_wrench
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
+from contact_state_estimator.tasks.synthetic import sample_wrench
 from contact_state_estimator.tools.tune import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
-SHARED = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'real'
+SHARED = Path(__file__).resolve().parents[3] / 'shared' / 'data' / 'real'
 BOUNDS = np.array([0.05, 0.08, 0.002])
 OFFSET = np.array([0.3, -0.2, 0.01])
 DRIFT = np.array([0.02, 0.0, -0.001])     # total change over the recording

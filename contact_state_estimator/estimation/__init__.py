@@ -1,0 +1,1 @@
+"""The per-sample pipeline shared by the node and the tools: sensor model, configuration, counters."""

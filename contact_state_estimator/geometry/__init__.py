@@ -1,0 +1,1 @@
+"""The dual-plane mathematics: wrench cones, the sensor box, contact domains (Props. 1-5)."""

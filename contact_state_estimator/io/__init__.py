@@ -1,0 +1,1 @@
+"""Readers of recorded data and configuration: wrench bags and ROS params files."""

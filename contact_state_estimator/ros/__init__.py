@@ -1,0 +1,1 @@
+"""Everything that imports rclpy or ROS messages: the node and its message conversions."""
