@@ -9,7 +9,6 @@ publish-to-result latency and the node's CPU and RSS.  Run alone with
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 import signal
@@ -38,24 +37,27 @@ def _proc_stats(pid: int) -> tuple[float, float]:
 
 def receive(out: Path, idle: float) -> int:
     """Receiver process: collect results until ``idle`` s without one; save (stamp, arrival) ns."""
+    import struct
+
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import String
+
+    from contact_state_msgs.msg import ContactSituations
 
     rows: list[tuple[int, int]] = []
     last = [time.monotonic()]
 
-    def on_result(msg: String) -> None:
+    def on_result(data: bytes) -> None:   # raw: the stamp is the first field after the CDR header
         now = time.time_ns()
-        stamp = json.loads(msg.data)['stamp']
-        rows.append((stamp['sec'] * 10**9 + stamp['nanosec'], now))
+        sec, nanosec = struct.unpack_from('<iI', data, 4)
+        rows.append((sec * 10**9 + nanosec, now))
         last[0] = time.monotonic()
 
     rclpy.init()
     node = rclpy.create_node('node_bench_receiver')
-    node.create_subscription(String, 'contact_situations', on_result,
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(ContactSituations, 'contact_situations', on_result,
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     start = time.monotonic()
@@ -74,7 +76,7 @@ def run_rate(rate: float, duration: float) -> dict[str, float]:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from contact_state_estimator.ros.ros_io import wrench_msg
+    from contact_state_estimator.ros.messages import wrench_msg
 
     env = os.environ.copy()
     env.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 30))

@@ -2,83 +2,35 @@
 
 An :class:`EstimatorConfig` is an immutable snapshot of every parameter,
 validated as a whole by :func:`build_config`.  An :class:`Estimator` turns
-raw sensor readings into compatible situations with it.  The node swaps
-whole snapshots when parameters change, so a rejected change leaves the old
-one in force.
+raw sensor readings into compatible situations with it, a batch at a time:
+bias removed, plane and sign applied, frame checked, classified exactly in
+the sensor frame, and converted to the task frame for reporting.  The node
+swaps whole snapshots when parameters change, so a rejected change leaves
+the old one in force; everything a snapshot needs on the hot path is built
+when it is made, not on its first sample.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
-import json
-import math
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import TaskError
 from ..geometry.cones import BoolArray, FloatArray
 from ..tasks.paths import resolve_task_file
-from ..tasks.task import Task
+from ..tasks.task import Task, validate_epsilon
 from ..tasks.taskfile import load_task
-from .sensor import PLANES, SensorModel, validate_plane, validate_pose, validate_reaction_sign
+from .parameters import DEFAULTS, as_floats, validate_value
+from .sensor import PLANES, SensorModel
 
-#: Largest accepted epsilon component (a sanity bound for the parameter range).
-EPSILON_MAX = 1e6
+IntArray = NDArray[np.int8]
 
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One ROS parameter: its default and what it means."""
-
-    name: str
-    default: Any
-    description: str
-    unit: str = ''
-
-
-PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('task_file', '', 'Task YAML file (required). Relative paths resolve against the '
-                  'working directory, then the installed share/contact_state_estimator/config/tasks.'),
-    ParameterSpec('epsilon.fx', 0.0625, 'Half-width of the resolution box on fx, in the sensor axes '
-                  '(must cover noise and drift too)', 'N'),
-    ParameterSpec('epsilon.fy', 0.0625, 'Half-width of the resolution box on fy, in the sensor axes', 'N'),
-    ParameterSpec('epsilon.tau', 0.001, 'Half-width of the resolution box on tau', 'N*m'),
-    ParameterSpec('sensor_pose', [0.0, 0.0, 0.0], '[x, y, yaw] of the sensor frame in the task frame '
-                  '(m, m, rad); the box stays axis-aligned in the sensor axes and is classified exactly'),
-    ParameterSpec('reaction_sign', 1, '+1 if the sensor reports the force on the part, -1 if the force '
-                  'the part exerts'),
-    ParameterSpec('plane', 'xy', 'Components forming (fx, fy, tau): xy = (force.x, force.y, torque.z), '
-                  'yz = (force.y, force.z, torque.x), zx = (force.z, force.x, torque.y)'),
-    ParameterSpec('frame_id', '', "Expected frame of incoming wrenches; '' accepts any"),
-)
-DEFAULTS: dict[str, Any] = {p.name: p.default for p in PARAMETERS}
-
-
-def validate_epsilon_value(name: str, value: object) -> str:
-    """Empty if ``value`` is a finite number in (0, EPSILON_MAX]."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return f'{name} must be a number, got {value!r}'
-    if not math.isfinite(value) or not 0 < value <= EPSILON_MAX:
-        return f'{name} must be finite and > 0 (at most {EPSILON_MAX:g}), got {value!r}'
-    return ''
-
-
-def validate_value(name: str, value: object) -> str:
-    """Check one parameter on its own (no file access); empty when fine."""
-    if name.startswith('epsilon.'):
-        return validate_epsilon_value(name, value)
-    if name == 'sensor_pose':
-        return validate_pose(value)
-    if name == 'reaction_sign':
-        return validate_reaction_sign(value)
-    if name == 'plane':
-        return validate_plane(value)
-    if name in ('task_file', 'frame_id') and not isinstance(value, str):
-        return f'{name} must be a string, got {value!r}'
-    return ''
+#: What became of a sample (``Classified.status``).
+OK, NON_FINITE, FRAME_MISMATCH = 0, 1, 2
+STATUS_NAMES = ('ok', 'non_finite', 'frame_mismatch')
 
 
 @dataclass(frozen=True)
@@ -90,11 +42,28 @@ class EstimatorConfig:
     eps: tuple[float, float, float]
     sensor: SensorModel = field(default_factory=SensorModel)
     frame_id: str = ''
+    bias_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bias_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    values: Mapping[str, Any] = field(default_factory=dict, compare=False)   #: every parameter, as given
 
     @property
     def eps_array(self) -> FloatArray:
         """Epsilon as an array."""
         return np.array(self.eps)
+
+
+def _triple(value: Sequence[float]) -> tuple[float, float, float]:
+    a, b, c = as_floats(value)
+    return a, b, c
+
+
+def validate_values(values: Mapping[str, Any]) -> str:
+    """The first reason any of ``values`` is invalid on its own, or ''."""
+    for name, value in values.items():
+        reason = validate_value(name, value)
+        if reason:
+            return reason
+    return ''
 
 
 def build_config(values: Mapping[str, Any], previous: EstimatorConfig | None = None,
@@ -104,85 +73,131 @@ def build_config(values: Mapping[str, Any], previous: EstimatorConfig | None = N
     The task is reloaded only when ``task_file`` differs from ``previous``.
     """
     merged = {**DEFAULTS, **values}
-    for name in DEFAULTS:
-        reason = validate_value(name, merged[name])
-        if reason:
-            raise TaskError(reason)
+    reason = validate_values({name: merged[name] for name in DEFAULTS})
+    if reason:
+        raise TaskError(reason)
     task_file = str(merged['task_file'])
     if previous is not None and previous.task_file == task_file:
         task = previous.task
     else:
-        task = (loader or (lambda name: load_task(resolve_task_file(name))))(task_file)
-    pose = tuple(float(v) for v in merged['sensor_pose'])
-    sensor = SensorModel((pose[0], pose[1], pose[2]), int(merged['reaction_sign']), str(merged['plane']))
+        task = (loader or load_task_file)(task_file)
+    sensor = SensorModel(_triple(merged['sensor_pose']), int(merged['reaction_sign']), str(merged['plane']))
     eps = (float(merged['epsilon.fx']), float(merged['epsilon.fy']), float(merged['epsilon.tau']))
-    return EstimatorConfig(task, task_file, eps, sensor, str(merged['frame_id']))
+    return EstimatorConfig(task, task_file, eps, sensor, str(merged['frame_id']),
+                           _triple(merged['bias.force']), _triple(merged['bias.torque']), dict(merged))
 
 
-#: Why a sample gave no output.
-NON_FINITE = 'non_finite'
-FRAME_MISMATCH = 'frame_mismatch'
+def load_task_file(name: str) -> Task:
+    """Resolve ``name`` as the node does and load it."""
+    return load_task(resolve_task_file(name))
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """What became of one sample."""
+class Classified:
+    """The results of one batch of samples, row by row."""
 
-    skipped: str                 #: '' when classified, else NON_FINITE or FRAME_MISMATCH
-    wrench: FloatArray           #: the task-frame wrench (fx, fy, tau)
-    compatible: tuple[str, ...] = ()
+    status: IntArray              #: (N,) OK, NON_FINITE or FRAME_MISMATCH
+    wrench: FloatArray            #: (N, 3) task-frame (fx, fy, tau), bias removed
+    compatible: BoolArray         #: (N, S) situation j compatible with sample i (False unless OK)
+    minimal: BoolArray            #: (N, S) compatible with no compatible proper sub-situation
+    uninformative: BoolArray      #: (N,) the box contains the zero wrench
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def names(self, row: int, names: Sequence[str], which: str = 'compatible') -> list[str]:
+        """Situation names of one row's ``compatible`` or ``minimal`` flags, in task order."""
+        flags = self.compatible[row] if which == 'compatible' else self.minimal[row]
+        return [n for n, ok in zip(names, flags) if ok]
 
 
 class Estimator:
-    """Classify raw sensor readings with one configuration snapshot."""
+    """Classify raw sensor readings with one configuration snapshot (built eagerly)."""
 
     def __init__(self, config: EstimatorConfig) -> None:
         self.config = config
         sensor = config.sensor
-        self._view = config.task if sensor.is_identity else config.task.seen_from(sensor.to_task)
-        self._eps = config.eps_array
-        self._names = config.task.situation_names
-        self._axes = PLANES[sensor.plane]
-        self._to_task_t = sensor.to_task.T
+        self.task = config.task
+        self.view = config.task if sensor.is_identity else config.task.seen_from(sensor.to_task)
+        self.view.prepare()   # build the kernel now, not on the first sample
+        self.eps = config.eps_array
+        self.names = config.task.situation_names
+        a, b, n = PLANES[sensor.plane]
+        self._force_axes = [a, b]
+        self._torque_axis = n
+        self._sign = float(sensor.reaction_sign)
+        self._to_task_t = np.ascontiguousarray(sensor.to_task.T)
+        self._bias_force = np.array(config.bias_force)
+        self._bias_torque = np.array(config.bias_torque)
+        self._subsets = config.task.proper_subsets.astype(np.float32)
 
     def accepts_frame(self, frame_id: str) -> bool:
         """Whether a sample in ``frame_id`` is to be classified."""
         return not self.config.frame_id or frame_id == self.config.frame_id
 
-    def process(self, frame_id: str, force: Sequence[float], torque: Sequence[float]) -> Outcome:
-        """One sample: check it, convert it, classify it (the node's per-message path)."""
-        a, b, normal = self._axes
-        sign = self.config.sensor.reaction_sign
-        planar = np.array([[sign * force[a], sign * force[b], sign * torque[normal]]])
-        wrench = planar[0] @ self._to_task_t
-        if not self.accepts_frame(frame_id):
-            return Outcome(FRAME_MISMATCH, wrench)
-        if not (math.isfinite(planar[0, 0]) and math.isfinite(planar[0, 1]) and math.isfinite(planar[0, 2])):
-            return Outcome(NON_FINITE, wrench)
-        flags = self._view.flags(planar, self._eps)[0]
-        return Outcome('', wrench, tuple(n for n, ok in zip(self._names, flags) if ok))
+    def planar(self, force: FloatArray, torque: FloatArray) -> FloatArray:
+        """Sensor-axes planar wrenches ``(N, 3)``: bias removed, plane picked, sign applied."""
+        f = force - self._bias_force
+        t = torque - self._bias_torque
+        out = np.empty((len(f), 3))
+        out[:, :2] = f[:, self._force_axes]
+        out[:, 2] = t[:, self._torque_axis]
+        out *= self._sign
+        return out
 
-    def process_batch(self, forces: ArrayLike, torques: ArrayLike) -> tuple[FloatArray, BoolArray, BoolArray]:
-        """Many samples (frames already checked): task wrenches, finite mask, ``(N, S)`` flags.
+    def classify(self, force: ArrayLike, torque: ArrayLike, frames: Sequence[str] | None = None,
+                 eps: FloatArray | None = None) -> Classified:
+        """A batch of raw readings ``(N, 3)`` each (sensor frame) with their frames.
 
-        Rows that are not finite get all-False flags and ``finite`` False.
+        A sample is skipped (``NON_FINITE``) when any of its six components is
+        not finite, used by the plane or not: a sensor that sends NaN is not
+        to be trusted on the other axes.  ``eps`` overrides the configured
+        epsilon (a checked array), as the classify service allows.
         """
-        planar = self.config.sensor.planar(forces, torques).reshape(-1, 3)
-        finite = np.all(np.isfinite(planar), axis=1)
-        flags = np.zeros((len(planar), len(self._names)), dtype=bool)
-        if finite.any():
-            flags[finite] = self._view.classify_batch(planar[finite], self._eps)
-        return self.config.sensor.task_wrench(planar), finite, flags
+        f = np.asarray(force, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(torque, dtype=np.float64).reshape(-1, 3)
+        e = self.eps if eps is None else eps
+        n = len(f)
+        status = np.zeros(n, dtype=np.int8)
+        finite = np.isfinite(f).all(axis=1) & np.isfinite(t).all(axis=1)
+        status[~finite] = NON_FINITE
+        if frames is not None and self.config.frame_id:
+            mismatch = np.fromiter((fr != self.config.frame_id for fr in frames), dtype=bool, count=n)
+            status[mismatch] = FRAME_MISMATCH
+        with np.errstate(invalid='ignore', over='ignore'):
+            planar = self.planar(f, t)
+            wrench = planar @ self._to_task_t
+        ok = status == OK
+        flags = np.zeros((n, len(self.names)), dtype=bool)
+        uninformative = np.zeros(n, dtype=bool)
+        if ok.all():
+            rows = planar
+        else:
+            rows = planar[ok]
+        if len(rows):
+            with np.errstate(invalid='ignore', over='ignore'):
+                # A finite reading can still overflow in the plane or frame conversion.
+                good = np.isfinite(rows).all(axis=1)
+            if not good.all():
+                bad_rows = np.flatnonzero(ok)[~good]
+                status[bad_rows] = NON_FINITE
+                ok = status == OK
+                rows = planar[ok]
+            block = self.view.flags(rows, e)
+            flags[ok] = block
+            uninformative[ok] = np.all(np.abs(rows) <= e, axis=1)
+        minimal = flags & ~((flags.astype(np.float32) @ self._subsets.T) > 0)
+        return Classified(status, wrench, flags, minimal, uninformative)
+
+    def classify_one(self, force: Sequence[float], torque: Sequence[float], frame_id: str = '',
+                     eps: FloatArray | None = None) -> Classified:
+        """One sample (a batch of one)."""
+        return self.classify([force], [torque], [frame_id], eps)
 
 
-def result_json(sec: int, nanosec: int, frame_id: str, task: str,
-                compatible: tuple[str, ...] | list[str]) -> str:
-    """The ``data`` of one published result (JSON, built by hand: this is the hot path)."""
-    names = ', '.join(_quoted(n) for n in compatible)
-    return (f'{{"stamp": {{"sec": {int(sec)}, "nanosec": {int(nanosec)}}}, "frame_id": {_quoted(frame_id)}, '
-            f'"task": {_quoted(task)}, "compatible": [{names}]}}')
-
-
-@lru_cache(maxsize=4096)
-def _quoted(text: str) -> str:
-    return json.dumps(text)
+def checked_epsilon(values: Sequence[float], what: str = 'epsilon') -> FloatArray:
+    """An epsilon override: 3 finite numbers > 0, or TaskError."""
+    eps = validate_epsilon(values, what)
+    if np.any(eps <= 0):
+        raise TaskError(f'{what}: every component must be > 0, got {list(map(float, eps))}')
+    return eps

@@ -61,23 +61,3 @@ class SensorModel:
         """Sensor-frame planar wrenches to the task frame."""
         with np.errstate(over='ignore', invalid='ignore'):
             return np.asarray(np.asarray(planar) @ self.to_task.T)
-
-
-def validate_pose(value: object) -> str:
-    """Empty if ``value`` is a valid ``[x, y, yaw]``; otherwise the reason."""
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        return f'sensor_pose must be [x, y, yaw], got {value!r}'
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
-        return f'sensor_pose values must be finite numbers, got {list(value)!r}'
-    return ''
-
-
-def validate_reaction_sign(value: object) -> str:
-    """Empty if ``value`` is +1 or -1."""
-    return '' if value in (1, -1) and not isinstance(value, bool) else \
-        f'reaction_sign must be 1 or -1, got {value!r}'
-
-
-def validate_plane(value: object) -> str:
-    """Empty if ``value`` names a plane."""
-    return '' if value in PLANES else f'plane must be one of {sorted(PLANES)}, got {value!r}'

@@ -1,67 +1,137 @@
-"""Counters and timings behind the node's diagnostics."""
+"""Counters and timings behind the node's diagnostics.
+
+Counts run since start.  Timings are kept twice: since start, and for the
+last report period only, so that one slow moment (a task load, a stall)
+does not dominate the maximum for ever.  The input rate is over the last
+period.  Updates come from the wrench thread and reports from the executor
+thread; a lock keeps each report consistent.
+"""
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass, field
+import threading
 
-from .estimator import FRAME_MISMATCH, NON_FINITE, EstimatorConfig, Outcome
+import numpy as np
+
+from .estimator import FRAME_MISMATCH, NON_FINITE, Classified, EstimatorConfig
 
 #: diagnostic_msgs/DiagnosticStatus levels.
 OK, WARN, ERROR = 0, 1, 2
 
 
 @dataclass
+class Timing:
+    """Per-sample classification time: count, total and maximum (seconds)."""
+
+    count: int = 0
+    total: float = 0.0
+    maximum: float = 0.0
+
+    def add(self, samples: int, seconds: float) -> None:
+        """A batch of ``samples`` that took ``seconds``."""
+        if samples:
+            self.count += samples
+            self.total += seconds
+            self.maximum = max(self.maximum, seconds / samples)
+
+    @property
+    def mean(self) -> float:
+        """Mean seconds per sample."""
+        return self.total / self.count if self.count else 0.0
+
+
+@dataclass
 class Statistics:
-    """Running counts since start, and the input rate since the last report."""
+    """Running counts since start, and the last period's rate and timings."""
 
     received: int = 0
     classified: int = 0
     empty: int = 0
-    skipped: Counter[str] = field(default_factory=Counter)
-    time_total: float = 0.0
-    time_max: float = 0.0
+    uninformative: int = 0
+    non_finite: int = 0
+    frame_mismatch: int = 0
+    malformed: int = 0       #: messages that could not be decoded
+    errors: int = 0          #: exceptions while handling messages
+    published: int = 0
+    wakeups: int = 0
+    time_total: Timing = field(default_factory=Timing)
+    time_window: Timing = field(default_factory=Timing)
     window_count: int = 0
     window_start: float | None = None
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
 
-    def record(self, outcome: Outcome, seconds: float) -> None:
-        """Count one sample and, if classified, its classification time."""
-        self.received += 1
-        self.window_count += 1
-        if outcome.skipped:
-            self.skipped[outcome.skipped] += 1
-            return
-        self.classified += 1
-        self.empty += not outcome.compatible
-        self.time_total += seconds
-        self.time_max = max(self.time_max, seconds)
+    def record(self, batch: Classified, seconds: float) -> None:
+        """Count one classified batch and its classification time."""
+        n = len(batch)
+        with self.lock:
+            self.received += n
+            self.window_count += n
+            skipped_nf = int(np.count_nonzero(batch.status == NON_FINITE))
+            skipped_fm = int(np.count_nonzero(batch.status == FRAME_MISMATCH))
+            self.non_finite += skipped_nf
+            self.frame_mismatch += skipped_fm
+            ok = batch.status == 0
+            classified = int(np.count_nonzero(ok))
+            self.classified += classified
+            self.empty += int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
+            self.uninformative += int(np.count_nonzero(batch.uninformative))
+            self.time_total.add(classified, seconds)
+            self.time_window.add(classified, seconds)
+
+    def count_malformed(self, n: int = 1) -> None:
+        """Messages that could not be decoded (counted as received, not classified)."""
+        with self.lock:
+            self.received += n
+            self.window_count += n
+            self.malformed += n
+
+    def count_error(self, n: int = 1) -> None:
+        """Messages lost to an exception."""
+        with self.lock:
+            self.errors += n
+
+    @property
+    def skipped(self) -> int:
+        """Samples received but not classified, for any reason."""
+        return self.non_finite + self.frame_mismatch + self.malformed + self.errors
 
     def report(self, config: EstimatorConfig, now: float) -> tuple[int, str, list[tuple[str, str]]]:
-        """(level, message, key/values) for one diagnostics status; restarts the rate window."""
-        elapsed = now - self.window_start if self.window_start is not None else 0.0
-        rate = self.window_count / elapsed if elapsed > 0 else 0.0
-        self.window_start, self.window_count = now, 0
-        mean = self.time_total / self.classified if self.classified else 0.0
+        """(level, message, key/values) for one diagnostics status; restarts the period."""
+        with self.lock:
+            elapsed = now - self.window_start if self.window_start is not None else 0.0
+            rate = self.window_count / elapsed if elapsed > 0 else 0.0
+            window = self.time_window
+            self.window_start, self.window_count, self.time_window = now, 0, Timing()
+            values = [
+                ('input rate (Hz)', f'{rate:.1f}'),
+                ('samples received', str(self.received)),
+                ('samples classified', str(self.classified)),
+                ('samples skipped (non-finite)', str(self.non_finite)),
+                ('samples skipped (frame mismatch)', str(self.frame_mismatch)),
+                ('messages malformed', str(self.malformed)),
+                ('errors', str(self.errors)),
+                ('empty results', str(self.empty)),
+                ('uninformative results', str(self.uninformative)),
+                ('results published', str(self.published)),
+                ('classification time mean, last period (us)', f'{window.mean * 1e6:.1f}'),
+                ('classification time max, last period (us)', f'{window.maximum * 1e6:.1f}'),
+                ('classification time mean, since start (us)', f'{self.time_total.mean * 1e6:.1f}'),
+                ('classification time max, since start (us)', f'{self.time_total.maximum * 1e6:.1f}'),
+            ]
+            skipped, empty, classified = self.skipped, self.empty, self.classified
         ex, ey, et = config.eps
-        values = [
-            ('input rate (Hz)', f'{rate:.1f}'),
-            ('samples received', str(self.received)),
-            ('samples classified', str(self.classified)),
-            ('samples skipped (non-finite)', str(self.skipped[NON_FINITE])),
-            ('samples skipped (frame mismatch)', str(self.skipped[FRAME_MISMATCH])),
-            ('empty results', str(self.empty)),
-            ('classification time mean (us)', f'{mean * 1e6:.1f}'),
-            ('classification time max (us)', f'{self.time_max * 1e6:.1f}'),
+        values += [
             ('task', config.task.name),
             ('task file', config.task_file),
             ('epsilon (fx N, fy N, tau N*m)', f'{ex:g}, {ey:g}, {et:g}'),
             ('sensor pose (x, y, yaw)', ', '.join(f'{v:g}' for v in config.sensor.pose)),
             ('reaction sign', str(config.sensor.reaction_sign)),
             ('plane', config.sensor.plane),
+            ('bias force (N)', ', '.join(f'{v:g}' for v in config.bias_force)),
+            ('bias torque (N*m)', ', '.join(f'{v:g}' for v in config.bias_torque)),
             ('rotated box bound', 'none: exact (domains mapped into the sensor frame)'),
         ]
-        skipped = sum(self.skipped.values())
-        level = WARN if (self.empty or skipped) else OK
-        message = (f'{self.classified} classified, {skipped} skipped, {self.empty} empty'
-                   if level else 'ok')
+        level = WARN if (empty or skipped) else OK
+        message = f'{classified} classified, {skipped} skipped, {empty} empty' if level else 'ok'
         return level, message, values

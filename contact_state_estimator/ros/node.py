@@ -1,73 +1,101 @@
 """ROS 2 node: ``WrenchStamped`` in, compatible contact situations out.
 
-A thin layer: parameters are declared and validated through
-:mod:`.estimator`, messages are turned into numbers at the boundary, and
+A thin layer: parameters are declared from :mod:`..estimation.parameters`
+and validated there, messages are turned into numbers at the boundary, and
 all geometry lives in the library.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import sys
+import threading
 import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
-)
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from std_msgs.msg import String
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_srvs.srv import Trigger
+
+from contact_state_msgs.msg import ContactSituations, TaskDescription
+from contact_state_msgs.srv import Classify
 
 from ..errors import TaskError
 from ..estimation.estimator import (
-    DEFAULTS,
-    EPSILON_MAX,
     FRAME_MISMATCH,
     NON_FINITE,
-    PARAMETERS,
+    Classified,
     Estimator,
     EstimatorConfig,
-    ParameterSpec,
     build_config,
-    result_json,
+    checked_epsilon,
 )
+from ..estimation.output import OutputPolicy
+from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, validate_value
 from ..estimation.statistics import Statistics
+from ..estimation.tare import TareCollector, TareError
+from ..io.cdr import SituationsEncoder, decode_wrenches, with_samples
+from .messages import situations_msg, task_description_msg, wrench_numbers
+from .wrench_input import WrenchInput
 
 NODE_NAME = 'contact_state_estimator'
 #: Seconds between two warnings of the same kind.
 WARNING_PERIOD = 1.0
 #: qos_profile_sensor_data (best effort, volatile) with a deeper queue, so that bursts at
 #: kHz rates are not dropped; best effort still connects to reliable and best-effort publishers.
-SENSOR_QOS = QoSProfile(
-    history=qos_profile_sensor_data.history, depth=100, reliability=qos_profile_sensor_data.reliability,
-    durability=qos_profile_sensor_data.durability)
+def sensor_qos(depth: int) -> QoSProfile:
+    """qos_profile_sensor_data with a queue of ``depth`` (parameter ``input_queue_depth``)."""
+    return QoSProfile(history=qos_profile_sensor_data.history, depth=depth,
+                      reliability=qos_profile_sensor_data.reliability,
+                      durability=qos_profile_sensor_data.durability)
+
+
+OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: The task description is latched: a late subscriber gets the last one.
+TASK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 OUTPUT_TOPIC = 'contact_situations'
 INPUT_TOPIC = 'wrench'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+TASK_TOPIC = '~/task'
+TARE_SERVICE = '~/tare'
+CLASSIFY_SERVICE = '~/classify'
+#: How often the tare service checks its collector (s).
+TARE_POLL = 0.005
 
 
-def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """The ROS descriptor of a parameter: its description, and dynamic typing (we validate)."""
     text = f'{spec.description} [{spec.unit}]' if spec.unit else spec.description
-    descriptor = ParameterDescriptor(description=text)
-    if spec.name.startswith('epsilon.'):
-        descriptor.floating_point_range = [FloatingPointRange(from_value=0.0, to_value=EPSILON_MAX, step=0.0)]
-        descriptor.additional_constraints = 'finite and > 0'
-    elif spec.name == 'reaction_sign':
-        descriptor.integer_range = [IntegerRange(from_value=-1, to_value=1, step=2)]
-    elif spec.name == 'plane':
-        descriptor.additional_constraints = 'one of xy, yz, zx'
-    elif spec.name == 'sensor_pose':
-        descriptor.additional_constraints = 'three finite doubles [x, y, yaw]'
-    return descriptor
+    # Integers are accepted for doubles (1 as well as 1.0): the types are checked by our
+    # own validators, which give a reason instead of rclpy's type exception.
+    return ParameterDescriptor(description=text, additional_constraints=spec.constraint_text,
+                               read_only=spec.read_only, dynamic_typing=True)
+
+
+@dataclass
+class _Snapshot:
+    """Everything the wrench thread needs, swapped as one when the configuration changes."""
+
+    estimator: Estimator
+    encoder: SituationsEncoder
+    policy: OutputPolicy
+    held: bytes = b''          #: on_change: the run's latest unpublished result, without ``samples``
+
+    @classmethod
+    def of(cls, config: EstimatorConfig) -> _Snapshot:
+        estimator = Estimator(config)
+        return cls(estimator, SituationsEncoder(config.task.name, estimator.names),
+                   OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
+                                float(config.values.get('output.max_period', DEFAULTS['output.max_period']))))
 
 
 class ContactStateEstimatorNode(Node):
@@ -76,19 +104,32 @@ class ContactStateEstimatorNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         for spec in PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
-        self._config: EstimatorConfig = build_config(self._values())   # raises TaskError
-        self._estimator = Estimator(self._config)
+            self.declare_parameter(spec.name, spec.default, descriptor(spec))
+        values = self._values()
+        for name, value in values.items():     # a bad start value gets the same message as a bad set
+            reason = validate_value(name, value)
+            if reason:
+                raise TaskError(reason)
+        self._config: EstimatorConfig = build_config(values)   # raises TaskError
+        self._snapshot = _Snapshot.of(self._config)
         self._pending: EstimatorConfig | None = None
         self.stats = Statistics()
         self._last_warning: dict[str, float] = {}
+        self._tare: TareCollector | None = None
+        self._tare_lock = threading.Lock()
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._output = self.create_publisher(
-            String, OUTPUT_TOPIC, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS)
+        self._task_pub = self.create_publisher(TaskDescription, TASK_TOPIC, TASK_QOS)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self._input = self.create_subscription(WrenchStamped, INPUT_TOPIC, self._on_wrench, SENSOR_QOS)
-        self._timer = self.create_timer(1.0, self.publish_diagnostics)
+        self.create_service(Trigger, TARE_SERVICE, self._on_tare)
+        self.create_service(Classify, CLASSIFY_SERVICE, self._on_classify)
+        self._timer = self.create_timer(1.0, self._guarded(self.publish_diagnostics))
+        self._publish_task()
+        self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
+                                  sensor_qos(int(values['input_queue_depth'])),
+                                  self._on_raw_batch, self._on_input_error, self._on_idle)
+        self._input.start()
         self.get_logger().info(self._describe('started with'))
 
     @property
@@ -96,16 +137,30 @@ class ContactStateEstimatorNode(Node):
         """The configuration in force."""
         return self._config
 
+    @property
+    def input_topic(self) -> str:
+        """The resolved name of the wrench topic."""
+        return str(self._input.topic)
+
+    def destroy_node(self) -> None:
+        """Stop the wrench thread, then destroy the node."""
+        self._input.stop()
+        super().destroy_node()
+
     def _values(self) -> dict[str, Any]:
         return {name: self.get_parameter(name).value for name in DEFAULTS}
 
     def _describe(self, prefix: str) -> str:
         c = self._config
         return (f"{prefix} task '{c.task.name}' ({len(c.task.situation_names)} situations) from "
-                f'{c.task_file}, epsilon {c.eps}, sensor {c.sensor}')
+                f'{c.task_file}, epsilon {c.eps}, sensor {c.sensor}, bias {c.bias_force} N '
+                f'{c.bias_torque} N*m, output {c.values["output.mode"]}')
+
+    # -- parameters --------------------------------------------------------------------------
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
-        ours = {p.name: p.value for p in params if p.name in DEFAULTS}
+        """On-set: build the whole new configuration, or refuse with the reason (never raises)."""
+        ours = {p.name: p.value for p in params if p.name in SPECS}
         if not ours:
             return SetParametersResult(successful=True)
         try:
@@ -113,13 +168,32 @@ class ContactStateEstimatorNode(Node):
         except TaskError as exc:
             self._pending = None
             return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # noqa: BLE001 - nothing may escape into rclpy's parameter service
+            self._pending = None
+            return SetParametersResult(successful=False, reason=f'{type(exc).__name__}: {exc}')
         return SetParametersResult(successful=True)
 
     def _apply(self, params: list[Parameter]) -> None:
-        if self._pending is not None:
-            self._config, self._pending = self._pending, None
-            self._estimator = Estimator(self._config)
-            self.get_logger().info(self._describe('now using'))
+        pending, self._pending = self._pending, None
+        if pending is None:
+            return
+        try:
+            snapshot = _Snapshot.of(pending)   # built here, so the wrench thread never waits for it
+        except Exception as exc:  # noqa: BLE001 - keep the old configuration working
+            self.stats.count_error()
+            self.get_logger().error(f'could not apply the new configuration, keeping the old one: {exc!r}')
+            return
+        task_changed = pending.task is not self._config.task
+        self._config, self._snapshot = pending, snapshot
+        if task_changed:
+            self._publish_task()
+        self.get_logger().info(self._describe('now using'))
+
+    def _publish_task(self) -> None:
+        now = self.get_clock().now().to_msg()
+        self._task_pub.publish(task_description_msg(self._config.task, now.sec, now.nanosec))
+
+    # -- warnings ----------------------------------------------------------------------------
 
     def _due(self, reason: str) -> bool:
         """True at most once a second per reason (the throttle of warnings and errors).
@@ -137,32 +211,157 @@ class ContactStateEstimatorNode(Node):
         if self._due(reason):
             self.get_logger().warning(text)
 
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        try:
-            self._classify(msg)
-        except Exception as exc:  # noqa: BLE001 - the node must outlive any one message
-            self.stats.skipped['error'] += 1
-            if self._due('error'):
-                self.get_logger().error(f'sample dropped: {exc!r}')
+    def _guarded(self, action: Any) -> Any:
+        """``action`` wrapped so that an exception is logged (throttled) and counted, never raised."""
+        def run(*args: Any) -> Any:
+            try:
+                return action(*args)
+            except Exception as exc:  # noqa: BLE001 - a timer or callback must not kill the node
+                self.stats.count_error()
+                if self._due('error'):
+                    self.get_logger().error(f'{getattr(action, "__name__", "callback")} failed: {exc!r}')
+                return None
+        return run
 
-    def _classify(self, msg: WrenchStamped) -> None:
-        f, t = msg.wrench.force, msg.wrench.torque
+    # -- the wrench path (the wrench thread) -------------------------------------------------
+
+    def _on_input_error(self, exc: BaseException) -> None:
+        self.stats.count_error()
+        if self._due('error'):
+            self.get_logger().error(f'wrench input: {exc!r}')
+
+    def _on_idle(self) -> None:
+        snapshot = self._snapshot
+        emission = snapshot.policy.flush(time.monotonic())
+        if emission is not None and snapshot.held:
+            self._output.publish(snapshot.held + with_samples(emission.samples))
+            self.stats.published += 1
+
+    def _on_raw_batch(self, raw: list[bytes]) -> None:
+        """One wake-up's messages: decode, classify as one batch, publish."""
+        decoded = decode_wrenches(raw)
+        if decoded.bad:
+            self.stats.count_malformed(len(decoded.bad))
+            self._warn('malformed', f'skipping {len(decoded.bad)} malformed WrenchStamped message(s): '
+                                    f'{decoded.bad[0][1]}')
+        if decoded.frames:
+            self.process_batch(decoded.force, decoded.torque, decoded.frames, decoded.sec, decoded.nanosec)
+
+    def process_batch(self, force: Any, torque: Any, frames: list[str], sec: list[int],
+                      nanosec: list[int]) -> None:
+        """Classify a batch of raw samples (sensor frame) and publish what the output mode says."""
+        snapshot = self._snapshot
+        estimator = snapshot.estimator
         start = time.perf_counter()
-        outcome = self._estimator.process(msg.header.frame_id, (f.x, f.y, f.z), (t.x, t.y, t.z))
-        self.stats.record(outcome, time.perf_counter() - start)
-        if outcome.skipped == NON_FINITE:
-            self._warn(NON_FINITE, 'skipping a wrench with NaN or inf components')
-            return
-        if outcome.skipped == FRAME_MISMATCH:
-            self._warn(FRAME_MISMATCH, f"skipping a wrench in frame '{msg.header.frame_id}', expected "
-                                       f"'{self._config.frame_id}'")
-            return
-        if not outcome.compatible:
+        batch = estimator.classify(force, torque, frames)
+        self.stats.record(batch, time.perf_counter() - start)
+        if self._tare is not None:
+            self._feed_tare(batch, force, torque)
+        if batch.status.any() or not batch.compatible.any(axis=1).all():
+            self._report_skips(batch, frames, estimator)
+        ok = batch.status == 0
+        emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic())
+        encode, publish = snapshot.encoder.encode_prefix, self._output.publish
+        for emission in emissions:
+            i = emission.row
+            prefix = snapshot.held if i < 0 else encode(
+                sec[i], nanosec[i], frames[i], np.flatnonzero(batch.compatible[i]).tolist(),
+                np.flatnonzero(batch.minimal[i]).tolist(), bool(batch.uninformative[i]), batch.wrench[i])
+            publish(prefix + with_samples(emission.samples))
+        self.stats.published += len(emissions)
+        if hold >= 0:
+            snapshot.held = encode(sec[hold], nanosec[hold], frames[hold],
+                                   np.flatnonzero(batch.compatible[hold]).tolist(),
+                                   np.flatnonzero(batch.minimal[hold]).tolist(),
+                                   bool(batch.uninformative[hold]), batch.wrench[hold])
+
+    def _report_skips(self, batch: Classified, frames: list[str], estimator: Estimator) -> None:
+        status = batch.status
+        if (status == NON_FINITE).any():
+            self._warn('non_finite', 'skipping a wrench with NaN or inf components')
+        if (status == FRAME_MISMATCH).any():
+            bad = frames[int((status == FRAME_MISMATCH).argmax())]
+            self._warn('frame_mismatch', f"skipping a wrench in frame '{bad[:200]}', expected "
+                                         f"'{estimator.config.frame_id}'")
+        ok = status == 0
+        if (ok & ~batch.compatible.any(axis=1)).any():
             self._warn('empty', 'no contact situation is compatible with the measured wrench '
-                                '(unexpected contact, or a wrong model or epsilon)')
-        stamp = msg.header.stamp
-        self._output.publish(String(data=result_json(
-            stamp.sec, stamp.nanosec, msg.header.frame_id, self._config.task.name, outcome.compatible)))
+                                '(unexpected contact, or a wrong model, epsilon or bias)')
+
+    # -- tare --------------------------------------------------------------------------------
+
+    def _feed_tare(self, batch: Classified, force: Any, torque: Any) -> None:
+        keep = batch.status != FRAME_MISMATCH
+        with self._tare_lock:
+            if self._tare is not None and keep.any():
+                self._tare.add(np.asarray(force)[keep], np.asarray(torque)[keep])
+
+    def _on_tare(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Average the next tare.samples samples into the bias (blocks this thread, not the input)."""
+        try:
+            response.success, response.message = self._tare_once()
+        except Exception as exc:  # noqa: BLE001 - a service callback must answer, not raise
+            response.success, response.message = False, f'tare failed: {type(exc).__name__}: {exc}'
+        finally:
+            with self._tare_lock:
+                self._tare = None
+        return response
+
+    def _tare_once(self) -> tuple[bool, str]:
+        config = self._config
+        count = int(config.values['tare.samples'])
+        collector = TareCollector(count, config.eps, config.sensor.plane)
+        with self._tare_lock:
+            if self._tare is not None:
+                return False, 'a tare is already running'
+            self._tare = collector
+        deadline = time.monotonic() + float(config.values['tare.timeout'])
+        while True:
+            with self._tare_lock:
+                done = collector.done
+            if done or time.monotonic() > deadline or not self.context.ok():
+                break
+            time.sleep(TARE_POLL)
+        with self._tare_lock:
+            self._tare = None
+            try:
+                result = collector.result()
+            except TareError as exc:
+                late = '' if collector.done else f' within tare.timeout = {config.values["tare.timeout"]:g} s'
+                return False, f'tare refused: {exc}{late}; the bias is unchanged'
+        outcome = self.set_parameters_atomically([Parameter('bias.force', value=list(result.force)),
+                                                  Parameter('bias.torque', value=list(result.torque))])
+        if not outcome.successful:
+            return False, f'tare refused: {outcome.reason}'
+        self.get_logger().info(f'tared: {result.describe()}')
+        return True, f'tared: {result.describe()}'
+
+    # -- classify service --------------------------------------------------------------------
+
+    def _on_classify(self, request: Classify.Request, response: Classify.Response) -> Classify.Response:
+        try:
+            estimator = self._snapshot.estimator
+            eps = checked_epsilon(list(request.epsilon), 'epsilon') if len(request.epsilon) else None
+            force, torque = wrench_numbers(request.wrench)
+            frame = request.wrench.header.frame_id
+            batch = estimator.classify_one(force, torque, frame, eps)
+            status = int(batch.status[0])
+            if status == NON_FINITE:
+                response.error = 'wrench has NaN or inf components (or overflows)'
+            elif status == FRAME_MISMATCH:
+                expected = estimator.config.frame_id
+                response.error = f"wrench is in frame '{frame}', the node expects '{expected}'"
+            else:
+                stamp = request.wrench.header.stamp
+                response.result = situations_msg(batch, 0, estimator.names, estimator.task.name,
+                                                 stamp.sec, stamp.nanosec, frame)
+        except TaskError as exc:
+            response.error = str(exc)
+        except Exception as exc:  # noqa: BLE001 - a bad request must not kill the node
+            response.error = f'{type(exc).__name__}: {exc}'
+        return response
+
+    # -- diagnostics -------------------------------------------------------------------------
 
     def publish_diagnostics(self) -> None:
         """Publish one DiagnosticArray with the counters and the configuration."""

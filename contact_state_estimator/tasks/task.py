@@ -81,6 +81,32 @@ class Task:
             raise TaskError(f'{name}: situation names unknown contact {exc.args[0]!r}') from None
         self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
         self._kernels: dict[str, Kernel | SeparatingAxisKernel] = {}
+        self._subsets: BoolArray | None = None
+
+    def prepare(self, engine: str | None = None) -> None:
+        """Build the engine's kernel now (it is otherwise built on first use)."""
+        self._kernel(engine)
+
+    @property
+    def proper_subsets(self) -> BoolArray:
+        """``(S, S)``: entry ``[s, t]`` is True when situation t's contacts are a proper subset of s's."""
+        if self._subsets is None:
+            sets = self._targets
+            self._subsets = np.array([[b < a for b in sets] for a in sets], dtype=bool).reshape(
+                len(sets), len(sets))
+        return self._subsets
+
+    def minimal_flags(self, flags: BoolArray) -> BoolArray:
+        """``(N, S)``: compatible situations with no compatible proper sub-situation."""
+        flags = np.asarray(flags, dtype=bool)
+        below = (flags.astype(np.float32) @ self.proper_subsets.T.astype(np.float32)) > 0
+        return np.asarray(flags & ~below)
+
+    def minimal(self, compatible: Sequence[str]) -> list[str]:
+        """The minimal ones among the names of compatible situations, in task order."""
+        chosen = set(compatible)
+        flags = np.array([[name in chosen for name in self.situation_names]])
+        return [n for n, ok in zip(self.situation_names, self.minimal_flags(flags)[0]) if ok]
 
     def _kernel(self, engine: str | None) -> Kernel | SeparatingAxisKernel:
         name = engine or DEFAULT_ENGINE

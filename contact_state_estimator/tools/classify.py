@@ -90,8 +90,11 @@ def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO,
     for chunk in _chunks(reader, CHUNK):
         parsed = [_parse_row(row) for _, row in chunk]
         good = [values for values, _ in parsed if values is not None]
-        flags = task.classify_batch(np.array(good).reshape(-1, 3), eps)
-        next_good = iter(flags)
+        rows = np.array(good).reshape(-1, 3)
+        flags = task.classify_batch(rows, eps)
+        minimal = task.minimal_flags(flags)
+        uninformative = np.all(np.abs(rows) <= np.asarray(eps), axis=1)
+        next_good = iter(range(len(rows)))
         for (line, row), (values, reason) in zip(chunk, parsed):
             summary.rows += 1
             if values is None:
@@ -99,14 +102,17 @@ def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO,
                 err.write(f'warning: row {summary.rows} (line {line}): {reason}; output null\n')
                 sink.write('null\n')
                 continue
-            compatible = [name for name, ok in zip(names, next(next_good)) if ok]
+            k = next(next_good)
+            compatible = [name for name, ok in zip(names, flags[k]) if ok]
             summary.empty += not compatible
             summary.per_situation.update(compatible)
             label = row.get('label')
             if label:
                 summary.labelled += 1
                 summary.label_compatible += label in compatible
-            sink.write(json.dumps(compatible) + '\n')
+            sink.write(json.dumps({'compatible': compatible,
+                                   'minimal': [name for name, ok in zip(names, minimal[k]) if ok],
+                                   'uninformative': bool(uninformative[k])}) + '\n')
     return summary
 
 
@@ -114,8 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The command line of ``contact_state_classify``."""
     parser = argparse.ArgumentParser(
         prog='contact_state_classify',
-        description='Classify planar wrenches (CSV columns fx,fy,tau) into the compatible '
-                    'contact situations of a task; writes one JSON array per row.')
+        description='Classify planar wrenches (CSV columns fx,fy,tau, in the task frame, torque about '
+                    'its origin) into the contact situations of a task; writes one JSON object per row: '
+                    '{"compatible": [...], "minimal": [...], "uninformative": false} (null for a bad row).')
     parser.add_argument('task', help='task YAML file')
     parser.add_argument('--epsilon', nargs=3, type=float, required=True, metavar=('EX', 'EY', 'ET'),
                         help='sensor resolution half-widths: fx and fy in N, tau in N*m')

@@ -10,7 +10,7 @@ among the compatible ones.
 from __future__ import annotations
 
 import argparse
-import json
+from dataclasses import dataclass
 import os
 from pathlib import Path
 import shutil
@@ -31,6 +31,35 @@ DEFAULT_PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 WARM_UP = 2**31 - 1   #: header.stamp.sec of the hand-shake sample
 
 
+@dataclass
+class Score:
+    """How the results compare with the true situations."""
+
+    results: int = 0
+    compatible: int = 0     #: truth among the compatible situations (always, for model wrenches)
+    minimal: int = 0        #: truth among the minimal ones: the informative figure
+    single: int = 0         #: minimal is exactly the truth
+    compatible_size: int = 0
+    minimal_size: int = 0
+
+    def add(self, truth: str, compatible: list[str], minimal: list[str]) -> bool:
+        """Count one result; True if the truth is compatible."""
+        self.results += 1
+        self.compatible += truth in compatible
+        self.minimal += truth in minimal
+        self.single += minimal == [truth]
+        self.compatible_size += len(compatible)
+        self.minimal_size += len(minimal)
+        return truth in compatible
+
+    def describe(self) -> str:
+        """One line of figures."""
+        n = max(self.results, 1)
+        return (f'true situation compatible in {self.compatible}/{self.results}, minimal in '
+                f'{self.minimal}/{self.results}, the only minimal one in {self.single}/{self.results}; '
+                f'mean sizes: compatible {self.compatible_size / n:.2f}, minimal {self.minimal_size / n:.2f}')
+
+
 def _node_command() -> list[str]:
     local = Path(sys.executable).parent / 'contact_state_estimator'
     found = str(local) if local.exists() else shutil.which('contact_state_estimator')
@@ -48,34 +77,33 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
     import rclpy  # noqa: PLC0415 - only this tool needs ROS
     from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
-    from std_msgs.msg import String  # noqa: PLC0415
 
-    from ..ros.ros_io import wrench_msg  # noqa: PLC0415
+    from contact_state_msgs.msg import ContactSituations  # noqa: PLC0415
+
+    from ..ros.messages import wrench_msg  # noqa: PLC0415
 
     task = load_task(resolve_task_file(task_file))
     samples = labelled_samples(np.random.default_rng(2026), task, np.asarray(eps), per_situation)
     node = subprocess.Popen([*_node_command(), '--ros-args', '--params-file', str(params),
                              '-p', f'task_file:={task_file}'], env=os.environ.copy())
     rclpy.init()
-    results: list[dict[str, Any]] = []
+    results: list[Any] = []
     labels: dict[int, str] = {}
-    hits = 0
-
+    score = Score()
     warmed_up = False
 
     def show(msg: Any) -> None:
-        nonlocal hits, warmed_up
-        result = json.loads(msg.data)
-        index = int(result['stamp']['sec'])
+        nonlocal warmed_up
+        index = int(msg.header.stamp.sec)
         if index == WARM_UP:
             warmed_up = True
             return
-        results.append(result)
+        results.append(msg)
         label = labels.get(index, '?')
-        ok = label in result['compatible']
-        hits += ok
-        print(f'#{index:3d} true {label:<22} {"ok  " if ok else "MISS"} compatible: '
-              f'{", ".join(result["compatible"]) or "(none)"}', file=out, flush=True)
+        ok = score.add(label, list(msg.compatible), list(msg.minimal))
+        print(f'#{index:3d} true {label:<22} {"ok  " if ok else "MISS"} minimal: '
+              f'{", ".join(msg.minimal) or "(none)"}  ({len(msg.compatible)} compatible)',
+              file=out, flush=True)
 
     try:
         feeder = rclpy.create_node('contact_state_demo')
@@ -83,7 +111,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
         executor.add_node(feeder)
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         pub = feeder.create_publisher(WrenchStamped, 'wrench', reliable)
-        sub = feeder.create_subscription(String, 'contact_situations', show, reliable)
+        sub = feeder.create_subscription(ContactSituations, 'contact_situations', show, reliable)
         deadline = time.monotonic() + timeout
         while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
                 and time.monotonic() < deadline and node.poll() is None:
@@ -113,9 +141,8 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
         end = time.monotonic() + 5.0
         while len(results) < len(samples) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        print(f'summary: {len(samples)} sent, {len(results)} received, true situation among the '
-              f'compatible ones in {hits}/{len(results)}', file=out)
-        return 0 if hits == len(results) == len(samples) else 1
+        print(f'summary: {len(samples)} sent, {len(results)} received; {score.describe()}', file=out)
+        return 0 if score.compatible == len(results) == len(samples) else 1
     finally:
         rclpy.try_shutdown()
         node.send_signal(signal.SIGINT)

@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..errors import TaskError
-from ..estimation.estimator import FRAME_MISMATCH, NON_FINITE, Estimator, build_config
+from ..estimation.estimator import OK, STATUS_NAMES, Estimator, build_config
 from ..io.bags import WrenchBag, WrenchChunk
 from ..io.paramsfile import load_params_file
 from . import exit_code
@@ -37,60 +37,63 @@ class ReplaySummary:
 
     samples: int = 0
     classified: int = 0
-    skipped: dict[str, int] = field(default_factory=lambda: {NON_FINITE: 0, FRAME_MISMATCH: 0})
+    skipped: dict[str, int] = field(default_factory=lambda: {name: 0 for name in STATUS_NAMES[1:]})
     empty: int = 0
+    uninformative: int = 0
+
+
+#: Columns of the CSV output (the JSON Lines keys are the same, with the stamp as an object).
+CSV_COLUMNS = ('bag_time_ns', 'sec', 'nanosec', 'frame_id', 'fx', 'fy', 'tau', 'status', 'compatible',
+               'minimal', 'uninformative')
 
 
 class _Writer:
-    """Per-sample rows to CSV or JSON Lines."""
+    """Per-sample rows to CSV (lists joined by ';') or JSON Lines."""
 
     def __init__(self, handle: IO[str], suffix: str) -> None:
         self.handle = handle
         self.csv = csv.writer(handle) if suffix == '.csv' else None
         if self.csv:
-            self.csv.writerow(['bag_time_ns', 'sec', 'nanosec', 'frame_id', 'fx', 'fy', 'tau', 'status',
-                               'compatible'])
+            self.csv.writerow(CSV_COLUMNS)
 
-    def row(self, chunk: WrenchChunk, i: int, wrench: np.ndarray, status: str, names: list[str]) -> None:
+    def row(self, chunk: WrenchChunk, i: int, wrench: np.ndarray, status: str, compatible: list[str],
+            minimal: list[str], uninformative: bool) -> None:
         if self.csv:
             self.csv.writerow([int(chunk.bag_time[i]), int(chunk.sec[i]), int(chunk.nanosec[i]),
-                               chunk.frame_ids[i], *(f'{v:.9g}' for v in wrench), status, ';'.join(names)])
+                               chunk.frame_ids[i], *(f'{v:.9g}' for v in wrench), status,
+                               ';'.join(compatible), ';'.join(minimal), int(uninformative)])
         else:
             self.handle.write(json.dumps({
                 'bag_time_ns': int(chunk.bag_time[i]),
                 'stamp': {'sec': int(chunk.sec[i]), 'nanosec': int(chunk.nanosec[i])},
                 'frame_id': chunk.frame_ids[i], 'wrench': [float(v) for v in wrench],
-                'status': status, 'compatible': names}) + '\n')
+                'status': status, 'compatible': compatible, 'minimal': minimal,
+                'uninformative': uninformative}) + '\n')
 
 
 def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timeline: Timeline | None,
            progress: bool | None = None) -> ReplaySummary:
-    """Classify every sample of ``bag``'s topic, streaming."""
+    """Classify every sample of ``bag``'s topic, streaming, exactly as the node would."""
     summary = ReplaySummary()
-    names = estimator.config.task.situation_names
+    names = estimator.names
     with tqdm(total=bag.count, unit='msg', disable=progress is False if progress is not None else None,
               file=sys.stderr, desc=bag.topic) as bar:
         for chunk in bag.chunks():
-            wrenches, finite, flags = estimator.process_batch(chunk.force, chunk.torque)
-            accepted = np.array([estimator.accepts_frame(f) for f in chunk.frame_ids], dtype=bool)
-            for i in range(len(chunk)):
-                compatible: list[str] = []
-                summary.samples += 1
-                if not accepted[i]:
-                    status = FRAME_MISMATCH
-                elif not finite[i]:
-                    status = NON_FINITE
-                else:
-                    status = 'ok'
-                    compatible = [n for n, ok in zip(names, flags[i]) if ok]
-                    summary.classified += 1
-                    summary.empty += not compatible
-                if status != 'ok':
-                    summary.skipped[status] += 1
-                if writer:
-                    writer.row(chunk, i, wrenches[i], status, compatible)
+            batch = estimator.classify(chunk.force, chunk.torque, chunk.frame_ids)
+            ok = batch.status == OK
+            summary.samples += len(chunk)
+            summary.classified += int(ok.sum())
+            summary.empty += int((ok & ~batch.compatible.any(axis=1)).sum())
+            summary.uninformative += int(batch.uninformative.sum())
+            for code, name in enumerate(STATUS_NAMES[1:], start=1):
+                summary.skipped[name] += int((batch.status == code).sum())
+            if writer:
+                for i in range(len(chunk)):
+                    writer.row(chunk, i, batch.wrench[i], STATUS_NAMES[batch.status[i]],
+                               batch.names(i, names), batch.names(i, names, 'minimal'),
+                               bool(batch.uninformative[i]))
             if timeline is not None:
-                timeline.add(chunk.stamp[accepted & finite], flags[accepted & finite])
+                timeline.add(chunk.stamp[ok], batch.compatible[ok])
             bar.update(len(chunk))
     return summary
 
@@ -101,7 +104,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
     import rclpy  # noqa: PLC0415 - only publish mode needs ROS
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
-    from ..ros.ros_io import wrench_msg  # noqa: PLC0415
+    from ..ros.messages import wrench_msg  # noqa: PLC0415
 
     rclpy.init()
     sent = 0
@@ -192,8 +195,9 @@ def run(args: argparse.Namespace) -> int:
     if timeline is not None:
         timeline.plot(args.plot, f'{Path(args.bag).name} {topic}: {estimator.config.task.name}')
     print(f'{args.bag} {topic}: {summary.samples} samples, {summary.classified} classified, '
-          f'{summary.skipped[NON_FINITE]} non-finite, {summary.skipped[FRAME_MISMATCH]} in another frame, '
-          f'{summary.empty} with no compatible situation')
+          f'{summary.skipped["non_finite"]} non-finite, '
+          f'{summary.skipped["frame_mismatch"]} in another frame, '
+          f'{summary.empty} with no compatible situation, {summary.uninformative} uninformative')
     return 0
 
 

@@ -21,7 +21,7 @@ from typing import Any, Sequence, TextIO
 import numpy as np
 
 from ..errors import TaskError
-from ..estimation.estimator import Estimator, EstimatorConfig, build_config
+from ..estimation.estimator import OK, Estimator, EstimatorConfig, build_config
 from ..estimation.sensor import PLANES, SensorModel
 from ..geometry.cones import FloatArray
 from ..io.bags import WrenchBag
@@ -206,12 +206,11 @@ def sweep_bag(bag: WrenchBag, config: EstimatorConfig, labels: list[Interval],
         t = chunk.stamp
         k = np.searchsorted(starts, t, side='right') - 1
         inside = (k >= 0) & (t <= ends[np.clip(k, 0, None)])
-        accepted = np.array([estimators[0].accepts_frame(f) for f in chunk.frame_ids], dtype=bool)
         for est, row in zip(estimators, rows):
-            _, finite, flags = est.process_batch(chunk.force, chunk.torque)
-            use = inside & accepted & finite
+            batch = est.classify(chunk.force, chunk.torque, chunk.frame_ids)
+            use = inside & (batch.status == OK)
             truth = columns[k[use]]
-            got = flags[use]
+            got = batch.compatible[use]
             row.samples += int(use.sum())
             row.misses += int((~got[np.arange(len(truth)), truth]).sum())
             row.compatible_total += int(got.sum())

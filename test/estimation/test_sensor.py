@@ -8,12 +8,7 @@ from random_tasks import random_task, random_wrenches
 from reference import reference_compatible
 
 from contact_state_estimator import BasicContact
-from contact_state_estimator.estimation.sensor import (
-    SensorModel,
-    validate_plane,
-    validate_pose,
-    validate_reaction_sign,
-)
+from contact_state_estimator.estimation.sensor import SensorModel
 
 
 @pytest.mark.parametrize(('plane', 'expected'), [
@@ -36,15 +31,6 @@ def test_pose_hand_computed():
     assert model.task_wrench(np.array([0.0, 0.0, 0.5])) == pytest.approx([0.0, 0.0, 0.5])
     # Sensor force (0, 1) is task (-1, 0) through (1, 2): tau = -(2)(-1) = 2.
     assert model.task_wrench(np.array([0.0, 1.0, 0.0])) == pytest.approx([-1.0, 0.0, 2.0])
-
-
-def test_validators():
-    assert validate_pose([0, 0, 0]) == ''
-    assert 'must be [x, y, yaw]' in validate_pose([0, 0])
-    assert 'finite' in validate_pose([0, math.nan, 0])
-    assert validate_reaction_sign(-1) == '' and 'must be 1 or -1' in validate_reaction_sign(0)
-    assert 'must be 1 or -1' in validate_reaction_sign(True)
-    assert validate_plane('zx') == '' and 'must be one of' in validate_plane('xz')
 
 
 def _rotated_box_reference(contacts, sensor_wrench, eps, pose):

@@ -11,33 +11,39 @@ from rcl_interfaces.srv import SetParameters
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_helpers import Probe, new_context, wrench_msg
+from ros_helpers import Probe, new_context, stamp_of, wrench_msg
+from std_srvs.srv import Trigger
 
 from contact_state_estimator import TaskError, load_task
-from contact_state_estimator.estimation.estimator import FRAME_MISMATCH, NON_FINITE
 from contact_state_estimator.estimation.sensor import SensorModel
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
 from contact_state_estimator.tasks.synthetic import labelled_samples
+from contact_state_msgs.srv import Classify
 
 ROOT = Path(__file__).resolve().parents[2]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
 EPS = (0.0625, 0.0625, 0.0007)
+PUSH = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])   # straight down-push reaction through x = 0.04: v2_on_floor
 
 
 @pytest.fixture
 def ros():
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
-    yield context, executor
+    nodes: list = []
+    yield context, executor, nodes
+    for node in nodes:
+        node.destroy_node()
     executor.shutdown()
     rclpy.try_shutdown(context=context)
 
 
 def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
-    context, executor = ros
+    context, executor, nodes = ros
     values = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2], **params}
     node = ContactStateEstimatorNode(
         context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    nodes.append(node)
     executor.add_node(node)
     probe = Probe(context, executor)
     probe.connect(node)
@@ -46,12 +52,12 @@ def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
 
 def send(node, probe, msgs):
     """Publish one at a time, waiting until the node has taken each; return the new results."""
-    first, classified = len(probe.results), node.stats.classified
+    first, published = len(probe.results), node.stats.published
     for msg in msgs:
         seen = node.stats.received
         probe.pub.publish(msg)
         assert probe.spin_until(lambda seen=seen: node.stats.received > seen), 'sample not received'
-    probe.spin_until(lambda: len(probe.results) - first >= node.stats.classified - classified, 5.0)
+    probe.spin_until(lambda: len(probe.results) - first >= node.stats.published - published, 5.0)
     return probe.results[first:]
 
 
@@ -61,43 +67,61 @@ def test_results_equal_the_library_in_order_with_stamp_and_frame(ros):
     samples = labelled_samples(np.random.default_rng(1), task, np.array(EPS), 2)
     msgs = [wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], 'block', sec=100 + i, nanosec=7 * i)
             for i, (_, w) in enumerate(samples)]
+    msgs.append(wrench_msg([0.01, -0.02, 0.0], [0.0, 0.0, 0.0], 'block', sec=999))   # inside the zero box
     results = send(node, probe, msgs)
-    assert len(results) == len(samples)
+    assert len(results) == len(msgs)
     for i, ((label, w), result) in enumerate(zip(samples, results)):
-        assert result['stamp'] == {'sec': 100 + i, 'nanosec': 7 * i}
-        assert result['frame_id'] == 'block' and result['task'] == 'block_in_corner'
-        assert result['compatible'] == task.classify(w, EPS)
-        assert label in result['compatible']
+        assert stamp_of(result) == {'sec': 100 + i, 'nanosec': 7 * i}
+        assert result.header.frame_id == 'block' and result.task == 'block_in_corner'
+        expected = task.classify(w, EPS)
+        assert list(result.compatible) == expected
+        assert list(result.minimal) == task.minimal(expected)
+        assert result.uninformative is bool(np.all(np.abs(w) <= EPS)) and result.samples == 1
+        assert list(result.wrench) == pytest.approx(w)
+        assert label in result.compatible
+    last = results[-1]
+    assert last.uninformative is True and list(last.compatible) == task.situation_names
+    assert list(last.minimal) == ['free']
 
 
 def test_negative_epsilon_is_rejected_through_the_parameter_service(ros):
     node, probe = start(ros)
     client = probe.node.create_client(SetParameters, '/contact_state_estimator/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
     request = SetParameters.Request(parameters=[Parameter('epsilon.fx', value=-0.1).to_parameter_msg()])
-    future = client.call_async(request)
-    assert probe.spin_until(future.done)
-    (result,) = future.result().results
+    (result,) = probe.call(client, request).results
     assert result.successful is False
     assert 'epsilon.fx' in result.reason
     assert node.get_parameter('epsilon.fx').value == EPS[0]
     assert node.config.eps == EPS
-    assert len(send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.12])])) == 1   # still working
+    assert len(send(node, probe, [wrench_msg(*PUSH)])) == 1   # still working
 
 
 @pytest.mark.parametrize(('name', 'value', 'reason'), [
-    ('epsilon.tau', 0.0, 'epsilon.tau must be finite and > 0'),
-    ('epsilon.fy', math.inf, 'epsilon.fy'),
-    ('sensor_pose', [0.0, 1.0], 'sensor_pose must be [x, y, yaw]'),
-    ('plane', 'xz', 'plane must be one of'),
-    ('reaction_sign', 0, 'reaction_sign'),
+    ('epsilon.tau', 0.0, 'epsilon.tau must be > 0'),
+    ('epsilon.fy', math.inf, 'epsilon.fy must be finite'),
+    ('epsilon.fx', 'abc', 'epsilon.fx must be a number'),
+    ('sensor_pose', [0.0, 1.0], 'sensor_pose must be a list of 3 numbers'),
+    ('plane', 'xz', 'plane must be one of xy, yz, zx'),
+    ('reaction_sign', 0, 'reaction_sign must be one of 1, -1'),
+    ('bias.force', [0.0, math.nan, 0.0], 'bias.force[1] must be finite'),
+    ('output.mode', 'sometimes', 'output.mode must be one of every_sample, on_change'),
+    ('tare.samples', 0, 'tare.samples must be >= 1'),
 ])
 def test_invalid_sets_are_rejected_and_old_values_stay(ros, name, value, reason):
     node, _ = start(ros)
     old = node.get_parameter(name).value
     (result,) = node.set_parameters([Parameter(name, value=value)])
-    assert result.successful is False and reason in result.reason
+    assert result.successful is False and reason in result.reason, result.reason
     assert node.get_parameter(name).value == old
+
+
+def test_integers_are_accepted_for_doubles(ros):
+    node, _ = start(ros)
+    (result,) = node.set_parameters([Parameter('sensor_pose', value=[0, 1, 0])])
+    assert result.successful, result.reason
+    assert node.config.sensor.pose == (0.0, 1.0, 0.0)
+    (result,) = node.set_parameters([Parameter('epsilon.fx', value=1)])
+    assert result.successful and node.config.eps[0] == 1.0
 
 
 def test_bad_task_file_is_rejected_and_the_old_task_kept(ros, tmp_path):
@@ -109,13 +133,34 @@ def test_bad_task_file_is_rejected_and_the_old_task_kept(ros, tmp_path):
     assert f'{bad}: basic_contacts: expected at least one basic contact' in result.reason
     assert node.get_parameter('task_file').value == TASK
     assert node.config.task.name == 'block_in_corner'
-    assert send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.12])])[0]['task'] == 'block_in_corner'
+    assert send(node, probe, [wrench_msg(*PUSH)])[0].task == 'block_in_corner'
     # A good file replaces the task completely.
     good = tmp_path / 'other.yaml'
     good.write_text(Path(TASK).read_text().replace('task: block_in_corner', 'task: renamed'))
     (result,) = node.set_parameters([Parameter('task_file', value=str(good))])
     assert result.successful is True
-    assert send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.12])])[0]['task'] == 'renamed'
+    assert send(node, probe, [wrench_msg(*PUSH)])[0].task == 'renamed'
+
+
+def test_task_description_reaches_a_late_subscriber_and_follows_changes(ros, tmp_path):
+    node, probe = start(ros)
+    probe.subscribe_task()   # subscribes after the node published it: transient local
+    assert probe.spin_until(lambda: len(probe.tasks) >= 1)
+    description = probe.tasks[-1]
+    task = load_task(TASK)
+    assert description.task == 'block_in_corner' and description.header.frame_id == 'block'
+    assert list(description.basic_contacts) == [c.name for c in task.contacts]
+    assert [s.name for s in description.situations] == task.situation_names
+    assert [tuple(s.contacts) for s in description.situations] == [s.contacts for s in task.situations]
+    good = tmp_path / 'other.yaml'
+    good.write_text(Path(TASK).read_text().replace('task: block_in_corner', 'task: renamed'))
+    assert node.set_parameters([Parameter('task_file', value=str(good))])[0].successful
+    assert probe.spin_until(lambda: probe.tasks[-1].task == 'renamed')
+    assert probe.tasks[-1].source == str(good)
+    node.set_parameters([Parameter('epsilon.fx', value=0.1)])   # not a task change: nothing new
+    count = len(probe.tasks)
+    probe.spin_until(lambda: False, 0.3)
+    assert len(probe.tasks) == count
 
 
 def test_relative_task_file_resolves_against_installed_config(ros, monkeypatch, tmp_path):
@@ -124,33 +169,33 @@ def test_relative_task_file_resolves_against_installed_config(ros, monkeypatch, 
     assert node.config.task.name == 'block_in_corner'
 
 
-def test_nan_samples_are_skipped_and_counted(ros):
+def test_non_finite_samples_are_skipped_and_counted_whatever_the_axis(ros):
     node, probe = start(ros)
     results = send(node, probe, [wrench_msg([math.nan, 1, 0], [0, 0, 0]),
                                  wrench_msg([0, 1, 0], [0, 0, math.inf]),
-                                 wrench_msg([0, 3, 0], [0, 0, 0.12])])
+                                 wrench_msg([0, 1, math.nan], [0, 0, 0]),   # force.z: not in the plane
+                                 wrench_msg(*PUSH)])
     assert len(results) == 1
-    assert node.stats.skipped[NON_FINITE] == 2 and node.stats.classified == 1
+    assert node.stats.non_finite == 3 and node.stats.classified == 1
 
 
 def test_frame_mismatch_is_skipped(ros):
     node, probe = start(ros, frame_id='block')
-    results = send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.12], 'tool0'),
-                                 wrench_msg([0, 3, 0], [0, 0, 0.12], 'block')])
-    assert [r['frame_id'] for r in results] == ['block']
-    assert node.stats.skipped[FRAME_MISMATCH] == 1
+    results = send(node, probe, [wrench_msg(*PUSH, 'tool0'), wrench_msg(*PUSH, 'block')])
+    assert [r.header.frame_id for r in results] == ['block']
+    assert node.stats.frame_mismatch == 1
 
 
 def test_empty_result_is_published_and_counted(ros):
     node, probe = start(ros)
     results = send(node, probe, [wrench_msg([0, -30, 0], [0, 0, 0])])   # pulling the block up
-    assert results[0]['compatible'] == [] and node.stats.empty == 1
+    assert list(results[0].compatible) == [] and list(results[0].minimal) == [] and node.stats.empty == 1
 
 
 def test_node_survives_absurd_values(ros):
     node, probe = start(ros)
     results = send(node, probe, [wrench_msg([1e308, -1e308, 1e308], [1e308, 1e308, -1e308]),
-                                 wrench_msg([0, 3, 0], [0, 0, 0.12])])
+                                 wrench_msg(*PUSH)])
     assert len(results) == 2
 
 
@@ -169,13 +214,150 @@ def test_sensor_pose_reaction_sign_and_plane(ros):
     raw_force, raw_torque = [0.0, -4.0, 0.0], [0.04, 0.0, 0.0]
     (result,) = send(node, probe, [wrench_msg(raw_force, raw_torque)])
     expected = task.seen_from(model.to_task).classify(sensor_planar, EPS)
-    assert result['compatible'] == expected
+    assert list(result.compatible) == expected
     assert 'v2_on_floor' in expected
+    assert list(result.wrench) == pytest.approx(task_wrench)
+
+
+OFFSET_FORCE, OFFSET_TORQUE = [-28.7, -10.6, 5.0], [0.3, -0.2, 1.96]
+
+
+def _biased(force, torque):
+    return [a + b for a, b in zip(force, OFFSET_FORCE)], [a + b for a, b in zip(torque, OFFSET_TORQUE)]
+
+
+def test_bias_is_removed_before_the_plane_sign_and_pose(ros):
+    node, probe = start(ros, sensor_pose=[0.01, 0.0, 0.2], reaction_sign=-1)
+    plain = send(node, probe, [wrench_msg(*PUSH, sec=1)])
+    result = node.set_parameters_atomically([Parameter('bias.force', value=OFFSET_FORCE),
+                                             Parameter('bias.torque', value=OFFSET_TORQUE)])
+    assert result.successful and node.config.bias_force == tuple(OFFSET_FORCE)
+    biased = send(node, probe, [wrench_msg(*_biased(*PUSH), sec=2)])
+    assert list(biased[0].compatible) == list(plain[0].compatible)
+    assert list(biased[0].wrench) == pytest.approx(list(plain[0].wrench))
+
+
+class Stream:
+    """Publishes wrenches from a thread of its own (the node's executor is busy while it tares)."""
+
+    def __init__(self, probe, sample, rate=500.0):
+        import threading
+        self.probe, self.sample, self.period = probe, sample, 1.0 / rate
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        import time
+        while not self.stop.is_set():
+            self.probe.pub.publish(wrench_msg(*self.sample()))
+            time.sleep(self.period)
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+
+
+def _tare(probe):
+    client = probe.node.create_client(Trigger, '/contact_state_estimator/tare')
+    return probe.call(client, Trigger.Request(), timeout=15)
+
+
+def test_tare_on_a_stream_with_an_offset_then_results_equal_the_unbiased_stream(ros):
+    node, probe = start(ros, **{'tare.samples': 20})
+    rng = np.random.default_rng(4)
+
+    def resting():   # a resting sensor: offset plus noise well inside epsilon
+        noise = rng.uniform(-0.01, 0.01, 6) * [1, 1, 1, 0.01, 0.01, 0.01]
+        return _biased(noise[:3], noise[3:])
+
+    with Stream(probe, resting):
+        answer = _tare(probe)
+    assert answer.success, answer.message
+    assert 'bias.force' in answer.message
+    assert list(node.get_parameter('bias.force').value) == pytest.approx(OFFSET_FORCE, abs=0.01)
+    assert node.config.bias_torque == pytest.approx(OFFSET_TORQUE, abs=1e-4)
+    assert probe.spin_until(lambda: len(probe.results) >= node.stats.published)   # the stream's results
+    task = load_task(TASK)
+    samples = labelled_samples(np.random.default_rng(8), task, np.array(EPS) / 4, 1)
+    msgs = [wrench_msg(*_biased([w[0], w[1], 0.0], [0.0, 0.0, w[2]]), sec=10 + i)
+            for i, (_, w) in enumerate(samples)]
+    results = send(node, probe, msgs)
+    for (label, w), result in zip(samples, results):
+        assert list(result.wrench) == pytest.approx(w, abs=0.011)
+        assert label in result.compatible
+
+
+def test_tare_is_refused_on_a_noisy_stream_and_the_bias_stays(ros):
+    node, probe = start(ros, **{'tare.samples': 20})
+    rng = np.random.default_rng(5)
+    with Stream(probe, lambda: (rng.normal(0, 3, 3), rng.normal(0, 0.1, 3))):   # something pushes
+        answer = _tare(probe)
+    assert answer.success is False and 'spread' in answer.message and 'unchanged' in answer.message
+    assert node.config.bias_force == (0.0, 0.0, 0.0)
+
+
+def test_tare_is_refused_when_a_sample_is_not_finite(ros):
+    node, probe = start(ros, **{'tare.samples': 50})
+    with Stream(probe, lambda: ([0.0, math.nan, 0.0], [0.0, 0.0, 0.0])):
+        answer = _tare(probe)
+    assert answer.success is False and 'NaN' in answer.message
+
+
+def test_tare_times_out_without_samples(ros):
+    node, probe = start(ros, **{'tare.timeout': 0.3})
+    client = probe.node.create_client(Trigger, '/contact_state_estimator/tare')
+    answer = probe.call(client, Trigger.Request())
+    assert answer.success is False and 'tare.timeout' in answer.message
+    assert node.config.bias_force == (0.0, 0.0, 0.0)
+
+
+def test_classify_service_equals_the_topic_path(ros):
+    node, probe = start(ros, sensor_pose=[0.02, 0.0, 0.1], **{'bias.force': [1.0, 0.0, 0.0]})
+    client = probe.node.create_client(Classify, '/contact_state_estimator/classify')
+    msgs = [wrench_msg([1.0 + 0.2 * k, 3.0, 0.0], [0.0, 0.0, 0.12 - 0.03 * k], 'block', sec=k) for k in range(4)]
+    topic = send(node, probe, msgs)
+    for msg, expected in zip(msgs, topic):
+        answer = probe.call(client, Classify.Request(wrench=msg))
+        assert answer.error == ''
+        got = answer.result
+        assert list(got.compatible) == list(expected.compatible)
+        assert list(got.minimal) == list(expected.minimal)
+        assert list(got.wrench) == pytest.approx(list(expected.wrench))
+        assert stamp_of(got) == stamp_of(expected)
+    # An epsilon override: a wide box is uninformative.
+    answer = probe.call(client, Classify.Request(wrench=msgs[0], epsilon=[100.0, 100.0, 100.0]))
+    assert answer.error == '' and answer.result.uninformative is True
+
+
+@pytest.mark.parametrize(('wrench', 'epsilon', 'error'), [
+    (wrench_msg([math.nan, 0, 0], [0, 0, 0]), [], 'NaN or inf'),
+    (wrench_msg(*PUSH), [0.1, 0.1], 'expected 3 numbers'),
+    (wrench_msg(*PUSH), [0.1, -0.1, 0.1], 'must be finite and >= 0'),
+    (wrench_msg(*PUSH), [0.1, 0.0, 0.1], 'must be > 0'),
+    (wrench_msg(*PUSH), [0.1, math.inf, 0.1], 'must be finite'),
+])
+def test_classify_service_bad_requests_give_an_error_and_the_node_lives_on(ros, wrench, epsilon, error):
+    node, probe = start(ros)
+    client = probe.node.create_client(Classify, '/contact_state_estimator/classify')
+    answer = probe.call(client, Classify.Request(wrench=wrench, epsilon=epsilon))
+    assert error in answer.error and list(answer.result.compatible) == []
+    assert len(send(node, probe, [wrench_msg(*PUSH)])) == 1
+
+
+def test_classify_service_refuses_another_frame(ros):
+    node, probe = start(ros, frame_id='block')
+    client = probe.node.create_client(Classify, '/contact_state_estimator/classify')
+    answer = probe.call(client, Classify.Request(wrench=wrench_msg(*PUSH, 'tool0')))
+    assert "frame 'tool0'" in answer.error
 
 
 def test_diagnostics_content(ros):
-    node, probe = start(ros)
-    send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.12]), wrench_msg([math.nan, 0, 0], [0, 0, 0])])
+    node, probe = start(ros, **{'bias.torque': [0.0, 0.0, 0.5]})
+    send(node, probe, [wrench_msg([0, 3, 0], [0, 0, 0.62]), wrench_msg([math.nan, 0, 0], [0, 0, 0])])
     node.publish_diagnostics()
     assert probe.spin_until(lambda: any(
         s.values and dict((kv.key, kv.value) for kv in s.values).get('samples classified') == '1'
@@ -186,27 +368,35 @@ def test_diagnostics_content(ros):
     assert status.name == 'contact_state_estimator: classification'
     assert values['samples skipped (non-finite)'] == '1'
     assert values['samples skipped (frame mismatch)'] == '0'
+    assert values['messages malformed'] == '0' and values['errors'] == '0'
     assert values['empty results'] == '0'
-    assert float(values['classification time mean (us)']) > 0
-    assert float(values['classification time max (us)']) >= float(values['classification time mean (us)'])
+    assert values['results published'] == '1'
+    for period in ('last period', 'since start'):
+        assert float(values[f'classification time mean, {period} (us)']) > 0
+        assert float(values[f'classification time max, {period} (us)']) >= \
+            float(values[f'classification time mean, {period} (us)'])
     assert 'input rate (Hz)' in values
     assert values['task'] == 'block_in_corner'
     assert values['epsilon (fx N, fy N, tau N*m)'] == '0.0625, 0.0625, 0.0007'
+    assert values['bias torque (N*m)'] == '0, 0, 0.5'
     assert values['rotated box bound'].startswith('none: exact')
     assert status.level == bytes([1])   # a skipped sample is worth a warning
+    # The next period starts afresh: no samples, no time.
+    node.publish_diagnostics()
+    assert probe.spin_until(lambda: any(
+        dict((kv.key, kv.value) for kv in s.values).get('classification time max, last period (us)') == '0.0'
+        for d in probe.diagnostics for s in d.status))
 
 
 def test_bad_task_file_at_start_raises(ros, tmp_path):
-    context, _ = ros
+    context, _, _ = ros
     with pytest.raises(TaskError, match='cannot read task file'):
         ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter('task_file', value=str(tmp_path / 'missing.yaml'))])
 
 
-def test_result_json_is_valid_json_with_awkward_names():
-    import json
-
-    from contact_state_estimator.estimation.estimator import result_json
-    text = result_json(3, 4, 'fr"ame', 'ta\\sk', ['a "b"', 'ü'])
-    assert json.loads(text) == {'stamp': {'sec': 3, 'nanosec': 4}, 'frame_id': 'fr"ame', 'task': 'ta\\sk',
-                                'compatible': ['a "b"', 'ü']}
+def test_bad_start_value_raises_with_the_reason(ros):
+    context, _, _ = ros
+    with pytest.raises(TaskError, match='plane must be one of'):
+        ContactStateEstimatorNode(context=context, parameter_overrides=[
+            Parameter('task_file', value=TASK), Parameter('plane', value='xyz')])

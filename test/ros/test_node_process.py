@@ -40,8 +40,8 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
             probe.spin_until(lambda: bool(probe.results), 0.5)
             results = probe.results
         assert results, 'no result from the node process'
-        assert results[0]['task'] == 'block_in_corner' and results[0]['stamp']['sec'] == 5
-        assert 'v2_on_floor' in results[0]['compatible']
+        assert results[0].task == 'block_in_corner' and results[0].header.stamp.sec == 5
+        assert 'v2_on_floor' in results[0].compatible
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)

@@ -30,10 +30,14 @@ def test_classifies_the_example_like_the_library(capsys):
     task = load_task(TASK)
     rows = EXAMPLE.read_text().splitlines()[1:]
     assert len(lines) == len(rows) == 57
+    eps = [float(e) for e in EPS]
     for row, got in zip(rows, lines):
         _, fx, fy, tau, label = row.split(',')
-        assert got == task.classify((float(fx), float(fy), float(tau)), [float(e) for e in EPS])
-        assert label in got
+        expected = task.classify((float(fx), float(fy), float(tau)), eps)
+        assert got['compatible'] == expected
+        assert got['minimal'] == task.minimal(expected)
+        assert got['uninformative'] is all(abs(float(v)) <= e for v, e in zip((fx, fy, tau), eps))
+        assert label in got['compatible']
     assert '57 rows, 57 classified, 0 skipped' in err
     assert 'label among the compatible situations: 57/57' in err
 
@@ -46,7 +50,8 @@ def test_reads_stdin_and_writes_a_file_with_nulls_for_bad_rows(capsys, monkeypat
     results = [json.loads(line) for line in out_file.read_text().splitlines()]
     assert len(results) == 5
     assert results[1] is None and results[2] is None and results[3] is None
-    assert results[4] == load_task(TASK).situation_names  # zero wrench: every situation
+    assert results[4] == {'compatible': load_task(TASK).situation_names, 'minimal': ['free'],
+                          'uninformative': True}   # zero wrench: every situation
     assert 'row 2 (line 3): missing tau' in err
     assert "row 3 (line 4): tau is not finite ('nan')" in err
     assert "row 4 (line 5): fy is not a number ('abc')" in err

@@ -16,10 +16,10 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_helpers import Probe, new_context
+from ros_helpers import Probe, new_context, stamp_of
 
 from contact_state_estimator import load_task
-from contact_state_estimator.estimation.estimator import Estimator, build_config
+from contact_state_estimator.estimation.estimator import STATUS_NAMES, Estimator, build_config
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
 from contact_state_estimator.tasks.synthetic import labelled_samples
 from contact_state_estimator.tools.replay import main
@@ -69,20 +69,28 @@ def test_replay_equals_the_library(tmp_path, capsys, fmt, suffix):
         got = [json.loads(line) for line in out.read_text().splitlines()]
         statuses = [g['status'] for g in got]
         lists = [g['compatible'] for g in got]
+        minimal = [g['minimal'] for g in got]
+        uninformative = [g['uninformative'] for g in got]
         wrenches = [g['wrench'] for g in got]
     else:
         with open(out, newline='') as f:
             got = list(csv.DictReader(f))
         statuses = [g['status'] for g in got]
         lists = [g['compatible'].split(';') if g['compatible'] else [] for g in got]
+        minimal = [g['minimal'].split(';') if g['minimal'] else [] for g in got]
+        uninformative = [g['uninformative'] == '1' for g in got]
         wrenches = [[float(g['fx']), float(g['fy']), float(g['tau'])] for g in got]
     assert len(got) == len(rows)
-    for (_, frame, force, torque), status, names, wrench in zip(rows, statuses, lists, wrenches):
-        outcome = estimator.process(frame, force, torque)
-        assert status == (outcome.skipped or 'ok')
-        assert names == list(outcome.compatible)
+    names = estimator.names
+    for (_, frame, force, torque), status, compatible, mini, unin, wrench in zip(
+            rows, statuses, lists, minimal, uninformative, wrenches):
+        one = estimator.classify_one(force, torque, frame)
+        assert status == STATUS_NAMES[one.status[0]]
+        assert compatible == one.names(0, names)
+        assert mini == one.names(0, names, 'minimal')
+        assert unin is bool(one.uninformative[0])
         if status == 'ok':
-            assert wrench == pytest.approx(outcome.wrench.tolist())
+            assert wrench == pytest.approx(one.wrench[0].tolist())
     assert statuses.count('non_finite') == 1 and statuses.count('frame_mismatch') == 1
     assert (tmp_path / 't.png').stat().st_size > 1000
     assert 'samples' in capsys.readouterr().out
@@ -126,13 +134,15 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
         out, _ = proc.communicate(timeout=30)
         probe.spin_until(lambda: len(probe.results) >= len(expected), 5)
     finally:
+        node.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown(context=context)
     assert proc.returncode == 0, out
     assert f'published {len(rows)} messages' in out
     assert node.stats.received == len(rows)
-    assert [r['compatible'] for r in probe.results] == [e['compatible'] for e in expected]
-    assert [r['stamp'] for r in probe.results] == [e['stamp'] for e in expected]
+    assert [list(r.compatible) for r in probe.results] == [e['compatible'] for e in expected]
+    assert [list(r.minimal) for r in probe.results] == [e['minimal'] for e in expected]
+    assert [stamp_of(r) for r in probe.results] == [e['stamp'] for e in expected]
 
 
 def test_cli_error_paths(tmp_path, capsys):
@@ -150,7 +160,7 @@ def test_cli_error_paths(tmp_path, capsys):
     bad_params = tmp_path / 'bad_params.yaml'
     bad_params.write_text('/**:\n  ros__parameters:\n    epsilon: {fx: -1.0}\n')
     cases.append(([str(good), '--task', TASK, '--topic', '/w2', '--params-file', str(bad_params)],
-                  'epsilon.fx must be finite and > 0'))
+                  'epsilon.fx must be > 0'))
     for argv, message in cases:
         assert main(argv) == 2, argv
         err = capsys.readouterr().err

@@ -1,0 +1,87 @@
+"""Which classified samples become published results, and for how many inputs each stands.
+
+- ``every_sample``: every classified sample, ``samples = 1``.
+- ``on_change``: a result stands for a run of consecutive classified inputs
+  with the same compatible set, and carries the latest input of the run
+  (its header, wrench, minimal set).  When the set changes, the pending run
+  of the old set is closed first (if it has unpublished inputs), then the
+  first input of the new set is published at once, so a change is never
+  delayed.  While the set stays the same a result goes out at least every
+  ``max_period`` seconds.  The ``samples`` of all results add up to the
+  number of classified inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.cones import BoolArray
+from .parameters import EVERY_SAMPLE, ON_CHANGE
+
+
+@dataclass(frozen=True)
+class Emission:
+    """Publish row ``row`` of the batch (or the held row of an earlier one), standing for ``samples``."""
+
+    row: int        #: index in the batch, or -1 for the held row of an earlier batch
+    samples: int
+
+
+class OutputPolicy:
+    """Decides the emissions for each batch; keeps the pending run between batches."""
+
+    def __init__(self, mode: str, max_period: float) -> None:
+        if mode not in (EVERY_SAMPLE, ON_CHANGE):
+            raise ValueError(f'output mode must be {EVERY_SAMPLE} or {ON_CHANGE}, got {mode!r}')
+        self.mode = mode
+        self.max_period = max_period
+        self._key: bytes | None = None     #: compatible set of the current run
+        self._pending = 0                  #: inputs of the run not yet published
+        self._last = -np.inf               #: time of the last emission
+
+    def choose(self, ok: BoolArray, compatible: BoolArray, now: float) -> tuple[list[Emission], int]:
+        """Emissions for the classified rows (``ok``) of one batch, in order.
+
+        Also returns the row the caller must hold (the run's latest
+        unpublished input, published later as row -1), or -1 to keep the
+        one it holds.
+        """
+        rows = np.flatnonzero(ok)
+        if self.mode == EVERY_SAMPLE:
+            return [Emission(int(i), 1) for i in rows], -1
+        out: list[Emission] = []
+        packed = np.packbits(compatible, axis=1) if len(rows) else compatible
+        last_row = -1
+        for i in rows:
+            key = packed[i].tobytes()
+            if key != self._key:
+                if self._pending:
+                    out.append(Emission(last_row, self._pending))   # close the old run
+                out.append(Emission(int(i), 1))
+                self._key, self._pending, self._last = key, 0, now
+            else:
+                self._pending += 1
+                if now - self._last >= self.max_period:
+                    out.append(Emission(int(i), self._pending))
+                    self._pending, self._last = 0, now
+            last_row = int(i) if self._pending else -1
+        return out, last_row
+
+    def flush(self, now: float) -> Emission | None:
+        """While no input arrives: the held row once ``max_period`` has passed, if any is pending."""
+        if self.mode == ON_CHANGE and self._pending and now - self._last >= self.max_period:
+            emission = Emission(-1, self._pending)
+            self._pending, self._last = 0, now
+            return emission
+        return None
+
+    @property
+    def pending(self) -> int:
+        """Inputs of the current run not yet published."""
+        return self._pending
+
+    def reset(self) -> None:
+        """Forget the current run (a new configuration starts a new one)."""
+        self._key, self._pending, self._last = None, 0, -np.inf

@@ -1,0 +1,197 @@
+"""The node's parameters: names, defaults, meanings, ranges, and their validation.
+
+One table serves the node (declarations and descriptors), its ``--help``,
+the offline tools that read params files, and the README.  Every check is a
+pure function returning a reason (empty when fine), so a rejected set can
+say why and keep the old value.
+
+Numbers are accepted as integers or doubles (``1`` or ``1.0``), and arrays
+as lists, tuples or rclpy's ``array('d')``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any, Mapping, Sequence
+
+from .sensor import PLANES
+
+#: Largest accepted epsilon component (a sanity bound).
+EPSILON_MAX = 1e6
+#: Largest accepted bias component, N and N*m (a sanity bound).
+BIAS_MAX = 1e6
+#: Largest accepted sensor offset, m.
+POSE_MAX = 1e3
+#: Output modes.
+EVERY_SAMPLE, ON_CHANGE = 'every_sample', 'on_change'
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One ROS parameter: its default, meaning and constraints."""
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ''
+    minimum: float | None = None        #: for numbers and the elements of arrays
+    maximum: float | None = None
+    minimum_exclusive: bool = False
+    choices: tuple[Any, ...] = ()
+    length: int | None = None           #: for arrays
+    read_only: bool = False             #: set at start only
+
+    @property
+    def kind(self) -> str:
+        """'string', 'double', 'integer', 'bool' or 'double_array' (from the default)."""
+        if isinstance(self.default, bool):
+            return 'bool'
+        if isinstance(self.default, str):
+            return 'string'
+        if isinstance(self.default, int):
+            return 'integer'
+        if isinstance(self.default, float):
+            return 'double'
+        return 'double_array'
+
+    @property
+    def constraint_text(self) -> str:
+        """The constraints in words (descriptors and --help)."""
+        parts = []
+        if self.choices:
+            parts.append('one of ' + ', '.join(str(c) for c in self.choices))
+        if self.length is not None:
+            parts.append(f'{self.length} finite numbers')
+        if self.minimum is not None or self.maximum is not None:
+            low = '' if self.minimum is None else (f'> {self.minimum:g}' if self.minimum_exclusive
+                                                   else f'>= {self.minimum:g}')
+            high = '' if self.maximum is None else f'<= {self.maximum:g}'
+            parts.append(' and '.join(p for p in (low, high) if p))
+        if self.read_only:
+            parts.append('read-only after start')
+        return '; '.join(parts)
+
+
+PARAMETERS: tuple[ParameterSpec, ...] = (
+    ParameterSpec('task_file', '', 'Task YAML file (required). Relative paths resolve against the working '
+                  'directory, then the installed share/contact_state_estimator/config/tasks. Changing it '
+                  'loads and validates the new file in the background; a bad one is refused and the old '
+                  'task stays.'),
+    ParameterSpec('epsilon.fx', 0.0625, 'Half-width of the resolution box on fx, in the sensor axes (must '
+                  'cover noise and drift too)', 'N', 0.0, EPSILON_MAX, True),
+    ParameterSpec('epsilon.fy', 0.0625, 'Half-width of the resolution box on fy, in the sensor axes', 'N',
+                  0.0, EPSILON_MAX, True),
+    ParameterSpec('epsilon.tau', 0.001, 'Half-width of the resolution box on tau', 'N*m', 0.0, EPSILON_MAX,
+                  True),
+    ParameterSpec('sensor_pose', [0.0, 0.0, 0.0], '[x, y, yaw] of the sensor frame in the task frame; the '
+                  'box stays axis-aligned in the sensor axes and is classified exactly', 'm, m, rad',
+                  -POSE_MAX, POSE_MAX, length=3),
+    ParameterSpec('reaction_sign', 1, '1 if the sensor reports the force on the part, -1 if the force the '
+                  'part exerts', choices=(1, -1)),
+    ParameterSpec('plane', 'xy', 'Components forming (fx, fy, tau): xy = (force.x, force.y, torque.z), '
+                  'yz = (force.y, force.z, torque.x), zx = (force.z, force.x, torque.y)',
+                  choices=tuple(PLANES)),
+    ParameterSpec('frame_id', '', "Expected header.frame_id of incoming wrenches; '' accepts any"),
+    ParameterSpec('bias.force', [0.0, 0.0, 0.0], 'Sensor offset subtracted from force (x, y, z) of every '
+                  'sample, in the sensor frame, before plane, sign and pose; ~/tare measures it', 'N',
+                  -BIAS_MAX, BIAS_MAX, length=3),
+    ParameterSpec('bias.torque', [0.0, 0.0, 0.0], 'Sensor offset subtracted from torque (x, y, z) of every '
+                  'sample, in the sensor frame', 'N*m', -BIAS_MAX, BIAS_MAX, length=3),
+    ParameterSpec('tare.samples', 100, 'Valid samples that ~/tare averages into the new bias', '',
+                  1, 1_000_000),
+    ParameterSpec('output.mode', EVERY_SAMPLE, 'every_sample: one result per classified input, in order; '
+                  'on_change: a result when the compatible set changes (the run of the previous set is '
+                  'closed first) and at least every output.max_period', choices=(EVERY_SAMPLE, ON_CHANGE)),
+    ParameterSpec('output.max_period', 0.1, 'on_change: longest time between two results while the set '
+                  'stays the same', 's', 0.0, 3600.0, True),
+    ParameterSpec('input_queue_depth', 1000, 'Depth of the wrench subscription queue: it must hold the '
+                  'samples that arrive while the node is descheduled (7 kHz x 100 ms = 700)', '',
+                  1, 100_000, read_only=True),
+    ParameterSpec('tare.timeout', 5.0, 'Seconds ~/tare waits for its samples before it gives up', 's',
+                  0.0, 3600.0, True),
+)
+SPECS: dict[str, ParameterSpec] = {p.name: p for p in PARAMETERS}
+DEFAULTS: dict[str, Any] = {p.name: p.default for p in PARAMETERS}
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_sequence(value: object) -> bool:
+    return not isinstance(value, (str, bytes, Mapping)) and hasattr(value, '__len__') and \
+        hasattr(value, '__getitem__')
+
+
+def _check_number(spec: ParameterSpec, value: float, what: str) -> str:
+    if not math.isfinite(value):
+        return f'{what} must be finite, got {value!r}'
+    low, high = spec.minimum, spec.maximum
+    if low is not None and (value <= low if spec.minimum_exclusive else value < low):
+        return f'{what} must be {">" if spec.minimum_exclusive else ">="} {low:g}, got {value!r}'
+    if high is not None and value > high:
+        return f'{what} must be <= {high:g}, got {value!r}'
+    return ''
+
+
+def validate_value(name: str, value: object) -> str:
+    """Check one parameter on its own (no file access): empty when fine, else the reason."""
+    spec = SPECS.get(name)
+    if spec is None:
+        return ''
+    kind = spec.kind
+    if spec.choices:
+        ok = value in spec.choices and not isinstance(value, bool) and type(value) is not float
+        return '' if ok else f'{name} must be one of {", ".join(map(str, spec.choices))}, got {value!r}'
+    if kind == 'string':
+        return '' if isinstance(value, str) else f'{name} must be a string, got {value!r}'
+    if kind == 'bool':
+        return '' if isinstance(value, bool) else f'{name} must be true or false, got {value!r}'
+    if kind == 'integer':
+        if not isinstance(value, int) or isinstance(value, bool):
+            return f'{name} must be an integer, got {value!r}'
+        return _check_number(spec, float(value), name)
+    if kind == 'double':
+        if not _is_number(value):
+            return f'{name} must be a number, got {value!r}'
+        return _check_number(spec, float(value), name)   # type: ignore[arg-type]
+    # double_array
+    if not _is_sequence(value) or (spec.length is not None and len(value) != spec.length):  # type: ignore[arg-type]
+        return f'{name} must be a list of {spec.length} numbers, got {_shown(value)}'
+    items = list(value)   # type: ignore[call-overload]
+    if not all(_is_number(v) for v in items):
+        return f'{name} must be a list of {spec.length} numbers, got {_shown(value)}'
+    for i, v in enumerate(items):
+        reason = _check_number(spec, float(v), f'{name}[{i}]')
+        if reason:
+            return reason
+    return ''
+
+
+def _shown(value: object) -> str:
+    """``value`` for a message: arrays as lists."""
+    if _is_sequence(value):
+        try:
+            return repr(list(value))   # type: ignore[call-overload]
+        except TypeError:
+            pass
+    return repr(value)
+
+
+def as_floats(value: Sequence[float]) -> tuple[float, ...]:
+    """A validated array parameter as a tuple of floats."""
+    return tuple(float(v) for v in value)
+
+
+def help_table() -> str:
+    """The parameter table of ``--help``."""
+    lines = []
+    for spec in PARAMETERS:
+        default = spec.default if spec.default != '' else "''"
+        unit = f' [{spec.unit}]' if spec.unit else ''
+        lines.append(f'  {spec.name} (default {default}){unit}')
+        lines.append(f'      {spec.description}.')
+        if spec.constraint_text:
+            lines.append(f'      Constraints: {spec.constraint_text}.')
+    return '\n'.join(lines)

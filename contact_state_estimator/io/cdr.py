@@ -1,0 +1,176 @@
+"""Hand-written CDR for the two messages on the node's hot path.
+
+- :func:`decode_wrenches` reads serialized ``geometry_msgs/msg/WrenchStamped``
+  (as rclpy's raw takes return them) without building message objects.
+- :class:`SituationsEncoder` writes ``contact_state_msgs/msg/ContactSituations``
+  for ``Publisher.publish(bytes)``, with the situation names pre-encoded.
+
+The layout is OMG CDR as ROS 2 serialises it: a 4-byte encapsulation header
+(``00 01`` little-endian or ``00 00`` big-endian for XCDR1; ``00 07``/``00
+06`` for XCDR2, whose largest alignment is 4), then each field aligned to its
+size relative to the start of the payload.  Strings are a uint32 length
+counting the terminating NUL, the UTF-8 bytes and the NUL.  Both are tested
+against rclpy's own serialiser, including malformed input: anything that does
+not parse is a :class:`CdrError`, never another exception.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import struct
+from typing import Sequence
+
+import numpy as np
+
+from ..geometry.cones import FloatArray
+
+#: Encapsulation kinds: (byte order, largest alignment).
+_ENCAPSULATIONS = {b'\x00\x01': ('<', 8), b'\x00\x00': ('>', 8), b'\x00\x07': ('<', 4), b'\x00\x06': ('>', 4)}
+#: The encapsulation this module writes (what Fast DDS uses for ROS 2 messages).
+HEADER_LE = b'\x00\x01\x00\x00'
+#: Longest frame_id accepted when decoding (a sanity bound against corrupt lengths).
+MAX_STRING = 1 << 16
+
+
+class CdrError(ValueError):
+    """A message that is not valid CDR of the expected type."""
+
+
+@dataclass
+class Wrenches:
+    """Decoded ``WrenchStamped`` messages as arrays; ``bad`` lists the ones that did not decode."""
+
+    sec: list[int]
+    nanosec: list[int]
+    frames: list[str]
+    force: FloatArray      #: (n, 3)
+    torque: FloatArray     #: (n, 3)
+    bad: list[tuple[int, str]]   #: (index in the input, reason)
+
+
+def _pad(position: int, size: int) -> int:
+    return (-position) % size
+
+
+_STRUCTS: dict[str, tuple[struct.Struct, struct.Struct, struct.Struct]] = {
+    order: (struct.Struct(order + 'iII'), struct.Struct(order + '6d'), struct.Struct(order + 'I'))
+    for order in '<>'}
+
+
+def decode_wrench(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
+    """(sec, nanosec, frame_id, (fx, fy, fz, tx, ty, tz)) of one serialized WrenchStamped."""
+    if len(data) < 4:
+        raise CdrError(f'{len(data)} bytes: too short for a CDR encapsulation header')
+    kind = _ENCAPSULATIONS.get(bytes(data[:2]))
+    if kind is None:
+        raise CdrError(f'unknown CDR encapsulation {bytes(data[:2]).hex()}')
+    order, align = kind
+    head, six, _ = _STRUCTS[order]
+    body = memoryview(data)[4:]
+    if len(body) < 12:
+        raise CdrError(f'{len(data)} bytes: too short for a Header')
+    sec, nanosec, length = head.unpack_from(body, 0)
+    if length == 0 or length > MAX_STRING:
+        raise CdrError(f'frame_id length {length} is not valid')
+    end = 12 + length
+    if end > len(body):
+        raise CdrError(f'frame_id of {length} bytes runs past the end ({len(body)} bytes)')
+    if body[end - 1] != 0:
+        raise CdrError('frame_id is not NUL-terminated')
+    try:
+        frame = bytes(body[12:end - 1]).decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise CdrError(f'frame_id is not UTF-8: {exc}') from None
+    start = end + _pad(end, align)
+    if start + 48 > len(body):
+        raise CdrError(f'{len(data)} bytes: too short for the wrench')
+    return sec, nanosec, frame, six.unpack_from(body, start)
+
+
+def decode_wrenches(messages: Sequence[bytes]) -> Wrenches:
+    """Decode a batch; a message that fails is listed in ``bad`` and left out of the arrays."""
+    sec: list[int] = []
+    nanosec: list[int] = []
+    frames: list[str] = []
+    values: list[tuple[float, ...]] = []
+    bad: list[tuple[int, str]] = []
+    for i, data in enumerate(messages):
+        try:
+            s, ns, frame, six = decode_wrench(data)
+        except CdrError as exc:
+            bad.append((i, str(exc)))
+            continue
+        except (struct.error, TypeError, ValueError) as exc:   # not bytes at all
+            bad.append((i, f'not a serialized message: {exc}'))
+            continue
+        sec.append(s)
+        nanosec.append(ns)
+        frames.append(frame)
+        values.append(six)
+    array = np.array(values, dtype=np.float64).reshape(-1, 6)
+    return Wrenches(sec, nanosec, frames, array[:, :3], array[:, 3:], bad)
+
+
+def _string(text: str) -> bytes:
+    raw = text.encode('utf-8')
+    return struct.pack('<I', len(raw) + 1) + raw + b'\x00'
+
+
+class SituationsEncoder:
+    """Serialises ``ContactSituations`` for one task, little-endian XCDR1."""
+
+    def __init__(self, task: str, names: Sequence[str]) -> None:
+        self._task = _string(task)
+        self._names = [_string(n) for n in names]
+        self._frames: dict[str, bytes] = {}
+
+    def _frame(self, frame_id: str) -> bytes:
+        cached = self._frames.get(frame_id)
+        if cached is None:
+            cached = _string(frame_id)
+            if len(self._frames) < 16 and len(cached) <= 256:   # a few short frames, bounded
+                self._frames[frame_id] = cached
+        return cached
+
+    def encode(self, sec: int, nanosec: int, frame_id: str, compatible: Sequence[int],
+               minimal: Sequence[int], uninformative: bool, wrench: Sequence[float], samples: int) -> bytes:
+        """The serialized message; ``compatible`` and ``minimal`` are situation indices."""
+        return self.encode_prefix(sec, nanosec, frame_id, compatible, minimal, uninformative, wrench) + \
+            with_samples(samples)
+
+    def encode_prefix(self, sec: int, nanosec: int, frame_id: str, compatible: Sequence[int],
+                      minimal: Sequence[int], uninformative: bool, wrench: Sequence[float]) -> bytes:
+        """The message without its last field, ``samples`` (append :func:`with_samples`)."""
+        parts = [HEADER_LE, struct.pack('<iI', sec, nanosec)]
+        position = 8
+        frame = self._frame(frame_id)
+        parts.append(frame)
+        position += len(frame)
+        for chunk in (self._task,):
+            pad = _pad(position, 4)
+            parts.append(b'\x00' * pad + chunk)
+            position += pad + len(chunk)
+        for indices in (compatible, minimal):
+            pad = _pad(position, 4)
+            parts.append(b'\x00' * pad + struct.pack('<I', len(indices)))
+            position += pad + 4
+            for index in indices:
+                chunk = self._names[index]
+                pad = _pad(position, 4)
+                parts.append(b'\x00' * pad + chunk if pad else chunk)
+                position += pad + len(chunk)
+        parts.append(b'\x01' if uninformative else b'\x00')
+        position += 1
+        pad = _pad(position, 8)
+        parts.append(b'\x00' * pad + struct.pack('<3d', *wrench))
+        position += pad + 24
+        # samples follows: a uint32 at a 4-aligned position (it is, after 24 bytes of doubles)
+        return b''.join(parts)
+
+
+_UINT32 = struct.Struct('<I')
+
+
+def with_samples(samples: int) -> bytes:
+    """The last field of a ContactSituations: ``samples``."""
+    return _UINT32.pack(samples)

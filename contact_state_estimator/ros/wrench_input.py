@@ -1,0 +1,105 @@
+"""The wrench subscription, served by a thread of its own that pays per wake-up.
+
+rclpy's executors cost about 110 us per callback (rclpy 7.1.6, measured), more
+than classifying a sample.  So the wrench subscription is not handed to the
+executor: it is created on the node's handle (names, namespaces and remaps
+apply as usual, and the node shows up as its subscriber), and a dedicated
+thread waits on it in a persistent wait set, takes every queued message raw
+(serialized bytes), and hands the whole drained batch to one callback.
+
+The executor thread keeps the parameters, services, timers and the task
+loading; none of them can stall the input stream, and the input stream
+cannot starve them (the wait releases the GIL).
+
+This uses rclpy's C extension (``_rclpy.Subscription``, ``_rclpy.WaitSet``)
+directly; it is pinned by the rclpy version in requirements/run.txt and
+covered by the node tests.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any, Callable
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.type_support import check_is_valid_msg_type
+
+#: Longest wait before the thread checks whether it should stop (ns).
+WAIT_NS = 100_000_000
+#: Most messages handed over in one batch (the rest wait for the next round).
+MAX_BATCH = 1024
+
+
+class WrenchInput:
+    """A raw subscription drained by its own thread into ``on_batch(list_of_bytes)``."""
+
+    def __init__(self, node: Node, msg_type: Any, topic: str, qos: QoSProfile,
+                 on_batch: Callable[[list[bytes]], None], on_error: Callable[[BaseException], None],
+                 on_idle: Callable[[], None] | None = None) -> None:
+        check_is_valid_msg_type(msg_type)   # imports the type support
+        self._msg_type = msg_type
+        self._context = node.context
+        with node.handle:
+            self._sub = _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
+        self.topic = self._sub.get_topic_name()
+        self._on_batch = on_batch
+        self._on_error = on_error
+        self._on_idle = on_idle
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f'wrench input {self.topic}', daemon=True)
+        self.wakeups = 0
+
+    def start(self) -> None:
+        """Start serving the subscription."""
+        self._thread.start()
+
+    def _take(self) -> list[bytes]:
+        batch: list[bytes] = []
+        with self._sub:
+            while len(batch) < MAX_BATCH:
+                taken = self._sub.take_message(self._msg_type, True)
+                if taken is None:
+                    break
+                batch.append(taken[0])
+        return batch
+
+    def _run(self) -> None:
+        try:
+            wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
+        except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
+            self._on_error(exc)
+            return
+        while not self._stop.is_set():
+            try:
+                if not self._context.ok():
+                    return
+                with self._sub:
+                    wait_set.clear_entities()
+                    wait_set.add_subscription(self._sub)
+                wait_set.wait(WAIT_NS)
+                batch = self._take()
+                if batch:
+                    self.wakeups += 1
+                    self._on_batch(batch)
+                elif self._on_idle is not None:
+                    self._on_idle()
+            except Exception as exc:  # noqa: BLE001 - the input must outlive any one batch
+                if self._stop.is_set() or not self._context.ok():
+                    return
+                self._on_error(exc)
+                self._stop.wait(0.01)   # a persistent fault must not spin
+
+    def stop(self) -> None:
+        """Stop the thread and destroy the subscription."""
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2 * WAIT_NS / 1e9 + 1.0)
+        self._sub.destroy_when_not_in_use()
+
+    @property
+    def publisher_count(self) -> int:
+        """Publishers matched with the subscription."""
+        with self._sub:
+            return int(self._sub.get_publisher_count())
