@@ -5,14 +5,17 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+MSGS   := $(wildcard contact_state_msgs/msg/*.msg contact_state_msgs/srv/*.srv) \
+          contact_state_msgs/CMakeLists.txt contact_state_msgs/package.xml scripts/build_interfaces.py
 
 .PHONY: demo test lint bench venv clean
 
 venv: $(STAMP)
 
-$(STAMP): requirements/run.txt requirements/test.txt setup.py package.xml
+$(STAMP): requirements/run.txt requirements/test.txt requirements/colcon.txt setup.py package.xml $(MSGS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/test.txt
+	$(BIN)/python scripts/build_interfaces.py contact_state_msgs --build-dir $(VENV)/build/contact_state_msgs
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	touch $(STAMP)
 
@@ -26,7 +29,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check contact_state_estimator test setup.py docs benchmarks
+	$(BIN)/ruff check contact_state_estimator test setup.py docs benchmarks scripts
 	$(BIN)/mypy contact_state_estimator
 
 clean:

@@ -56,7 +56,7 @@ def interfaces_of(package_dir: Path) -> tuple[list[str], list[str]]:
     text = (package_dir / 'CMakeLists.txt').read_text(encoding='utf-8')
     match = re.search(r'rosidl_generate_interfaces\(\s*\$\{PROJECT_NAME\}(.*?)\)', text, re.S)
     if not match:
-        raise BuildError(f'{package_dir}/CMakeLists.txt: no rosidl_generate_interfaces(${{PROJECT_NAME}} ...)')
+        raise BuildError(f'{package_dir}/CMakeLists.txt: no rosidl_generate_interfaces call')
     body = match.group(1)
     files = re.findall(r'"([^"]+\.(?:msg|srv|action|idl))"', body)
     deps_match = re.search(r'DEPENDENCIES((?:\s+[A-Za-z0-9_]+)+)', body)
@@ -149,29 +149,23 @@ def generate(package_dir: Path, build: Path, prefix: Path) -> dict[str, list[Pat
             **extra))
 
     sources: dict[str, list[Path]] = {}
-    c_out = build / 'rosidl_generator_c' / package
-    generate_c(args_for('rosidl_generator_c', 'rosidl_generator_c', type_description_tuples=description_tuples,
-                        ros_interface_files=interface_files))
-    _configure(share / 'rosidl_generator_c' / 'resource' / 'rosidl_generator_c__visibility_control.h.in',
-               c_out / 'msg' / 'rosidl_generator_c__visibility_control.h', package)
-    sources['rosidl_generator_c'] = sorted(c_out.rglob('*.c'))
-
+    generate_c(args_for('rosidl_generator_c', 'rosidl_generator_c',
+                        type_description_tuples=description_tuples, ros_interface_files=interface_files))
     generate_typesupport_c(args_for('rosidl_typesupport_c', 'rosidl_typesupport_c'), list(C_TYPESUPPORTS))
-    sources['rosidl_typesupport_c'] = sorted((build / 'rosidl_typesupport_c' / package).rglob('*.cpp'))
-
-    generate_typesupport_fastrtps_c(args_for('rosidl_typesupport_fastrtps_c', 'rosidl_typesupport_fastrtps_c'))
-    fast_out = build / 'rosidl_typesupport_fastrtps_c' / package
-    _configure(share / 'rosidl_typesupport_fastrtps_c' / 'resource' /
-               'rosidl_typesupport_fastrtps_c__visibility_control.h.in',
-               fast_out / 'msg' / 'rosidl_typesupport_fastrtps_c__visibility_control.h', package)
-    sources['rosidl_typesupport_fastrtps_c'] = sorted(fast_out.rglob('*.cpp'))
-
-    generate_introspection_c(args_for('rosidl_typesupport_introspection_c', 'rosidl_typesupport_introspection_c'))
-    intro_out = build / 'rosidl_typesupport_introspection_c' / package
-    _configure(share / 'rosidl_typesupport_introspection_c' / 'resource' /
-               'rosidl_typesupport_introspection_c__visibility_control.h.in',
-               intro_out / 'msg' / 'rosidl_typesupport_introspection_c__visibility_control.h', package)
-    sources['rosidl_typesupport_introspection_c'] = sorted(intro_out.rglob('*.c'))
+    generate_typesupport_fastrtps_c(args_for('rosidl_typesupport_fastrtps_c',
+                                             'rosidl_typesupport_fastrtps_c'))
+    generate_introspection_c(args_for('rosidl_typesupport_introspection_c',
+                                      'rosidl_typesupport_introspection_c'))
+    # (generator, its sources, whether it has a visibility-control header to fill)
+    for name, pattern, visibility in (('rosidl_generator_c', '*.c', True),
+                                      ('rosidl_typesupport_c', '*.cpp', False),
+                                      ('rosidl_typesupport_fastrtps_c', '*.cpp', True),
+                                      ('rosidl_typesupport_introspection_c', '*.c', True)):
+        out = build / name / package
+        if visibility:
+            _configure(share / name / 'resource' / f'{name}__visibility_control.h.in',
+                       out / 'msg' / f'{name}__visibility_control.h', package)
+        sources[name] = sorted(out.rglob(pattern))
 
     py_out = build / 'rosidl_generator_py' / package
     py_out.mkdir(parents=True, exist_ok=True)
@@ -191,7 +185,8 @@ def compile_all(package: str, sources: dict[str, list[Path]], build: Path, prefi
     lib = prefix / 'lib'
     includes = [f'-I{build / d}' for d in ('rosidl_generator_c', 'rosidl_typesupport_fastrtps_c',
                                            'rosidl_typesupport_introspection_c', 'rosidl_generator_py')]
-    includes += [f'-I{prefix / "include"}', *(f'-I{d}' for d in sorted((prefix / 'include').iterdir()) if d.is_dir())]
+    includes.append(f'-I{prefix / "include"}')
+    includes += [f'-I{d}' for d in sorted((prefix / 'include').iterdir()) if d.is_dir()]
     includes += [f'-I{sysconfig.get_paths()["include"]}', f'-I{numpy.get_include()}']
     objects = build / 'obj'
     out_dir = build / 'out'
@@ -208,9 +203,9 @@ def compile_all(package: str, sources: dict[str, list[Path]], build: Path, prefi
          [*dep_libs('rosidl_generator_c'), '-lrosidl_runtime_c', '-lrcutils']),
         (f'lib{package}__rosidl_typesupport_fastrtps_c.so', 'rosidl_typesupport_fastrtps_c',
          [f'-DROSIDL_TYPESUPPORT_FASTRTPS_C_BUILDING_DLL_{package}'],
-         [f'{own}rosidl_generator_c', *dep_libs('rosidl_typesupport_fastrtps_c'), *dep_libs('rosidl_generator_c'),
-          '-lrosidl_typesupport_fastrtps_c', '-lrosidl_typesupport_fastrtps_cpp', '-lrosidl_runtime_c',
-          '-lfastcdr', '-lrcutils']),
+         [f'{own}rosidl_generator_c', *dep_libs('rosidl_typesupport_fastrtps_c'),
+          *dep_libs('rosidl_generator_c'), '-lrosidl_typesupport_fastrtps_c',
+          '-lrosidl_typesupport_fastrtps_cpp', '-lrosidl_runtime_c', '-lfastcdr', '-lrcutils']),
         (f'lib{package}__rosidl_typesupport_introspection_c.so', 'rosidl_typesupport_introspection_c',
          [f'-DROSIDL_TYPESUPPORT_INTROSPECTION_C_BUILDING_DLL_{package}'],
          [f'{own}rosidl_generator_c', *dep_libs('rosidl_typesupport_introspection_c'),

@@ -21,12 +21,12 @@ def _tool(name: str) -> list[str]:
 
 
 def test_ruff():
-    result = subprocess.run([*_tool('ruff'), 'check', 'contact_state_estimator', 'test', 'setup.py', 'docs', 'benchmarks'],
+    result = subprocess.run([*_tool('ruff'), 'check', 'contact_state_estimator', 'test', 'setup.py', 'docs', 'benchmarks', 'scripts'],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 
 
 def test_mypy_strict():
-    result = subprocess.run([*_tool('mypy'), 'contact_state_estimator'], cwd=ROOT,
+    result = subprocess.run([*_tool('mypy'), 'contact_state_estimator', 'scripts'], cwd=ROOT,
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr

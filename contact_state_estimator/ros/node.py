@@ -129,8 +129,8 @@ class ContactStateEstimatorNode(Node):
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
-        self._input.start()
         self.get_logger().info(self._describe('started with'))
+        self._input.start()   # last: nothing may answer before the node is whole
 
     @property
     def config(self) -> EstimatorConfig:
@@ -380,6 +380,9 @@ def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     try:
         node = ContactStateEstimatorNode()
+    except KeyboardInterrupt:   # stopped while starting: a clean exit all the same
+        rclpy.try_shutdown()
+        return 0
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
         rclpy.logging.get_logger(NODE_NAME).error(f'cannot start: {exc}')
         rclpy.try_shutdown()
