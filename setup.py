@@ -44,6 +44,7 @@ setup(
             'contact_state_explicit = contact_state_estimator.tools.explicit:main',
             'contact_state_plot = contact_state_estimator.tools.plot:main',
             'contact_state_tune = contact_state_estimator.tools.tune:main',
+            'contact_state_ctl = contact_state_estimator.tools.ctl:main',
         ],
     },
 )

@@ -11,3 +11,7 @@ class TaskError(ValueError):
 
 class BagError(ValueError):
     """A bag that cannot be used, with a message naming it and why."""
+
+
+class InputError(ValueError):
+    """An input file (CSV, labels, ...) that cannot be used, with a message naming it, the line and why."""

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
-from contextlib import ExitStack
-import csv
 from dataclasses import dataclass, field
 import json
 import math
@@ -15,6 +13,7 @@ from typing import Iterator, Sequence, TextIO
 import numpy as np
 
 from ..errors import TaskError
+from ..io.textfiles import csv_records, open_output, open_text
 from ..tasks.task import Task, validate_epsilon
 from ..tasks.taskfile import load_task
 from . import exit_code
@@ -34,13 +33,39 @@ class Summary:
     per_situation: Counter[str] = field(default_factory=Counter)
     labelled: int = 0
     label_compatible: int = 0
+    label_minimal: int = 0           #: the label is among the minimal situations
+    label_single: int = 0            #: the minimal set is exactly the label
+    compatible_size: int = 0         #: over labelled rows
+    minimal_size: int = 0
+    unknown_labels: Counter[str] = field(default_factory=Counter)
+
+    def add_label(self, label: str, compatible: list[str], minimal: list[str], names: list[str]) -> None:
+        """Score one labelled row (a label that names no situation is counted apart)."""
+        if label not in names:
+            self.unknown_labels[label] += 1
+            return
+        self.labelled += 1
+        self.label_compatible += label in compatible
+        self.label_minimal += label in minimal
+        self.label_single += minimal == [label]
+        self.compatible_size += len(compatible)
+        self.minimal_size += len(minimal)
 
     def lines(self, task: Task) -> list[str]:
         """Human-readable summary lines."""
         out = [f'{self.rows} rows, {self.rows - self.skipped} classified, {self.skipped} skipped, '
                f'{self.empty} with no compatible situation']
         if self.labelled:
-            out.append(f'label among the compatible situations: {self.label_compatible}/{self.labelled}')
+            n = self.labelled
+            out.append(f'label among the compatible situations: {self.label_compatible}/{n} (supersets are '
+                       'always compatible: this proves little)')
+            out.append(f'label among the minimal situations: {self.label_minimal}/{n}; the only minimal one: '
+                       f'{self.label_single}/{n}')
+            out.append(f'mean number of situations: compatible {self.compatible_size / n:.2f}, minimal '
+                       f'{self.minimal_size / n:.2f}')
+        if self.unknown_labels:
+            shown = ', '.join(f'{k!r} ({v})' for k, v in sorted(self.unknown_labels.items()))
+            out.append(f'warning: labels that name no situation of the task were not scored: {shown}')
         width = max(len(name) for name in task.situation_names)
         out += [f'  {name:<{width}}  {self.per_situation[name]}' for name in task.situation_names]
         return out
@@ -62,11 +87,11 @@ def _parse_row(row: Row) -> tuple[list[float] | None, str]:
     return values, ''
 
 
-def _chunks(reader: csv.DictReader[str], size: int) -> Iterator[list[tuple[int, Row]]]:
+def _chunks(records: Iterator[tuple[int, Row]], size: int) -> Iterator[list[tuple[int, Row]]]:
     """Rows with the line number each ends on, ``size`` at a time."""
     chunk: list[tuple[int, Row]] = []
-    for row in reader:
-        chunk.append((reader.line_num, row))
+    for line, row in records:
+        chunk.append((line, row))
         if len(chunk) == size:
             yield chunk
             chunk = []
@@ -74,20 +99,21 @@ def _chunks(reader: csv.DictReader[str], size: int) -> Iterator[list[tuple[int, 
         yield chunk
 
 
-def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO, err: TextIO) -> Summary:
+def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO, err: TextIO,
+                 source_name: str = 'input CSV') -> Summary:
     """Stream ``source`` (CSV with fx,fy,tau) to ``sink`` (JSON Lines), in row order.
 
     A row with a missing or non-finite value gives ``null`` and a warning on
-    ``err``.  Raises TaskError when the header lacks a required column.
+    ``err``.  Raises TaskError when the header lacks a required column, and
+    InputError for input that is not UTF-8 CSV (naming the line).
     """
-    reader = csv.DictReader(source)
-    header = reader.fieldnames or []
+    header, records = csv_records(source, source_name)
     missing = [c for c in COLUMNS if c not in header]
     if missing:
-        raise TaskError(f'input CSV: header {header} lacks column(s) {missing}')
+        raise TaskError(f'{source_name}: header {header} lacks column(s) {missing}')
     names = task.situation_names
     summary = Summary()
-    for chunk in _chunks(reader, CHUNK):
+    for chunk in _chunks(records, CHUNK):
         parsed = [_parse_row(row) for _, row in chunk]
         good = [values for values, _ in parsed if values is not None]
         rows = np.array(good).reshape(-1, 3)
@@ -108,8 +134,7 @@ def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO,
             summary.per_situation.update(compatible)
             label = row.get('label')
             if label:
-                summary.labelled += 1
-                summary.label_compatible += label in compatible
+                summary.add_label(label, compatible, [n for n, ok in zip(names, minimal[k]) if ok], names)
             sink.write(json.dumps({'compatible': compatible,
                                    'minimal': [name for name, ok in zip(names, minimal[k]) if ok],
                                    'uninformative': bool(uninformative[k])}) + '\n')
@@ -143,11 +168,8 @@ def run(args: argparse.Namespace) -> int:
     """The tool, from parsed arguments; raises TaskError or OSError."""
     task = load_task(args.task)
     eps = validate_epsilon(args.epsilon, '--epsilon')
-    with ExitStack() as files:
-        source = (files.enter_context(open(args.input, newline='', encoding='utf-8')) if args.input
-                  else sys.stdin)
-        sink = files.enter_context(open(args.output, 'w', encoding='utf-8')) if args.output else sys.stdout
-        summary = classify_csv(task, list(eps), source, sink, sys.stderr)
+    with open_text(args.input, 'input CSV') as (source, name), open_output(args.output, 'JSON Lines') as sink:
+        summary = classify_csv(task, list(eps), source, sink, sys.stderr, name)
     if args.summary:
         print('\n'.join(summary.lines(task)), file=sys.stderr)
     return 0

@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
 from dataclasses import dataclass, replace
 import math
 from pathlib import Path
@@ -19,118 +18,167 @@ import sys
 from typing import Any, Sequence, TextIO
 
 import numpy as np
+import yaml
 
 from ..errors import TaskError
 from ..estimation.estimator import OK, Estimator, EstimatorConfig, build_config
+from ..estimation.noise import AXES, UNITS, axis_noise, signal_warnings
+from ..estimation.parameters import validate_value
 from ..estimation.sensor import PLANES, SensorModel
 from ..geometry.cones import FloatArray
 from ..io.bags import WrenchBag
 from ..io.paramsfile import load_params_file
+from ..io.textfiles import csv_records, open_text, write_text
 from . import exit_code
 
-AXES = ('fx', 'fy', 'tau')
-UNITS = ('N', 'N', 'N*m')
+#: The time base of bags, everywhere in the tools: the timeline, estimate windows, sweep labels.
+BAG_TIME_BASE = "the first message's header stamp (log-time order)"
+#: The planar components a CSV may give (in the sensor axes, sign applied), or all six raw ones.
+RAW_COLUMNS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
 
 
-@dataclass(frozen=True)
-class AxisNoise:
-    """What a no-contact recording says about one axis."""
+@dataclass
+class Recording:
+    """Raw readings (sensor frame) with their times in seconds from the earliest one."""
 
-    offset: float       #: median reading (the bias the node does not remove)
-    max_dev: float      #: largest deviation from the offset
-    quantile_dev: float  #: the chosen quantile of |deviation|
-    drift: float        #: change of the linear trend over the window
-
-    def proposal(self, margin: float, include_offset: bool) -> float:
-        """Proposed epsilon: margin x (noise + |drift|), plus |offset| unless removed."""
-        value = margin * (self.max_dev + abs(self.drift)) + (abs(self.offset) if include_offset else 0.0)
-        return max(value, 1e-12)
+    times: FloatArray     #: (n,) sorted
+    force: FloatArray     #: (n, 3)
+    torque: FloatArray    #: (n, 3)
+    time_base: str        #: what the times count from
 
 
-def axis_noise(times: FloatArray, values: FloatArray, quantile: float) -> AxisNoise:
-    """Offset, noise and drift of one axis."""
-    offset = float(np.median(values))
-    dev = np.abs(values - offset)
-    drift = 0.0
-    if len(values) > 2 and np.ptp(times) > 0:
-        slope = np.polyfit(times - times[0], values, 1)[0]
-        drift = float(slope * np.ptp(times))
-    return AxisNoise(offset, float(dev.max()), float(np.quantile(dev, quantile)), drift)
+def _sorted(times: FloatArray, force: FloatArray, torque: FloatArray, base: str,
+            origin: float | None = None) -> Recording:
+    """Sorted by time; times count from ``origin`` (default: the smallest)."""
+    order = np.argsort(times, kind='stable')
+    times = times[order]
+    if origin is None:
+        origin = float(times[0]) if len(times) else 0.0
+    return Recording(times - origin, force[order], torque[order], base)
 
 
-def read_planar(source: str, topic: str | None, sensor: SensorModel) -> tuple[FloatArray, FloatArray]:
-    """(times s, planar wrenches (n, 3) in sensor axes) from a bag or a CSV (fx,fy,tau[,t])."""
-    path = Path(source)
-    if path.suffix == '.csv':
-        with open(path, newline='', encoding='utf-8') as handle:
-            reader = csv.DictReader(handle)
-            header = reader.fieldnames or []
-            if any(c not in header for c in AXES):
-                raise TaskError(f'{source}: header {header} needs columns fx,fy,tau (and optionally t)')
-            rows = []
-            for line, row in enumerate(reader, start=2):
-                try:
-                    rows.append([float(row['t']) if 't' in header else float(line - 2),
-                                 *(float(row[c]) for c in AXES)])
-                except (TypeError, ValueError):
-                    raise TaskError(f'{source}: line {line}: not a number in {row}') from None
-        data = np.array(rows, dtype=np.float64).reshape(-1, 4)
-        return data[:, 0], data[:, 1:]
-    times, planar = [], []
-    with WrenchBag(path, topic) as bag:
+def read_csv_recording(source: str, sensor: SensorModel) -> Recording:
+    """A CSV of fx,fy,tau (planar, sensor axes, sign applied) or the six raw columns, with an optional t."""
+    with open_text(source, 'CSV recording') as (handle, name):
+        header, records = csv_records(handle, name)
+        six = all(c in header for c in RAW_COLUMNS)
+        columns = RAW_COLUMNS if six else AXES
+        if not six and any(c not in header for c in AXES):
+            raise TaskError(f'{name}: header {header} needs columns fx,fy,tau (or {",".join(RAW_COLUMNS)}), '
+                            'and optionally t (seconds)')
+        has_t = 't' in header
+        rows = []
+        for k, (line, row) in enumerate(records):
+            try:
+                values = [float(row[c] or 'nan') for c in columns]
+                stamp = float(row['t'] or 'nan') if has_t else float(k)
+            except (TypeError, ValueError):
+                raise TaskError(f'{name}: line {line}: not a number in {dict(row)}') from None
+            if not np.isfinite(stamp):
+                raise TaskError(f'{name}: line {line}: t is not a finite number ({row["t"]!r})')
+            rows.append([stamp, *values])
+    data = np.array(rows, dtype=np.float64).reshape(-1, 1 + len(columns))
+    if six:
+        force, torque = data[:, 1:4], data[:, 4:7]
+    else:   # planar values back to the raw components the plane reads (the others are zero)
+        a, b, n = PLANES[sensor.plane]
+        force, torque = np.zeros((len(data), 3)), np.zeros((len(data), 3))
+        force[:, a], force[:, b], torque[:, n] = (data[:, 1:4] * sensor.reaction_sign).T
+    base = 'the smallest t (s)' if has_t else 'the first row (t = row index)'
+    return _sorted(data[:, 0], force, torque, base)
+
+
+def read_recording(source: str, topic: str | None, sensor: SensorModel) -> Recording:
+    """A bag's or a CSV's readings; bag times are header stamps."""
+    if Path(source).suffix.lower() == '.csv':
+        return read_csv_recording(source, sensor)
+    times, forces, torques = [], [], []
+    with WrenchBag(source, topic) as bag:
         for chunk in bag.chunks():
             times.append(chunk.stamp)
-            planar.append(sensor.planar(chunk.force, chunk.torque))
+            forces.append(chunk.force)
+            torques.append(chunk.torque)
     if not times:
-        return np.zeros(0), np.zeros((0, 3))
-    return np.concatenate(times), np.vstack(planar)
+        return Recording(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), BAG_TIME_BASE)
+    stamps = np.concatenate(times)
+    return _sorted(stamps - stamps[0], np.vstack(forces), np.vstack(torques), BAG_TIME_BASE, origin=0.0)
+
+
+def _sensor_settings(args: argparse.Namespace, values: dict[str, Any]) -> SensorModel:
+    plane = args.plane if args.plane is not None else values.get('plane', 'xy')
+    sign = args.reaction_sign if args.reaction_sign is not None else values.get('reaction_sign', 1)
+    for name, value in (('plane', plane), ('reaction_sign', sign)):
+        reason = validate_value(name, value)
+        if reason:
+            raise TaskError(reason)
+    return SensorModel(plane=str(plane), reaction_sign=int(sign))
 
 
 def estimate(args: argparse.Namespace, out: TextIO) -> int:
-    """The ``estimate`` command."""
+    """The ``estimate`` command: the report to standard error, the params file to -o or standard output."""
     values = load_params_file(args.params_file) if args.params_file else {}
-    plane = args.plane or values.get('plane', 'xy')
-    sign = args.reaction_sign if args.reaction_sign is not None else int(values.get('reaction_sign', 1))
-    if plane not in PLANES or sign not in (1, -1):
-        raise TaskError(f'plane must be one of {sorted(PLANES)} and reaction sign 1 or -1, '
-                        f'got {plane}, {sign}')
-    if not 0 < args.quantile <= 1 or args.margin <= 0:
-        raise TaskError('--quantile must be in (0, 1] and --margin > 0')
-    times, planar = read_planar(args.source, args.topic, SensorModel(plane=plane, reaction_sign=sign))
-    finite = np.all(np.isfinite(planar), axis=1)
-    times, planar = times[finite], planar[finite]
-    if len(times):
-        rel = times - times[0]
-        keep = (rel >= (args.start or 0.0)) & (rel <= (args.end if args.end is not None else math.inf))
-        times, planar = times[keep], planar[keep]
+    sensor = _sensor_settings(args, values)
+    if not 0 < args.quantile <= 1:
+        raise TaskError(f'--quantile must be in (0, 1], got {args.quantile}')
+    if not math.isfinite(args.margin) or args.margin <= 0:
+        raise TaskError(f'--margin must be finite and > 0, got {args.margin}')
+    rec = read_recording(args.source, args.topic, sensor)
+    finite = np.isfinite(rec.force).all(axis=1) & np.isfinite(rec.torque).all(axis=1)
+    start = args.start if args.start is not None else -math.inf
+    end = args.end if args.end is not None else math.inf
+    keep = finite & (rec.times >= start) & (rec.times <= end)
+    times, force, torque = rec.times[keep], rec.force[keep], rec.torque[keep]
     if len(times) < 10:
-        raise TaskError(f'{args.source}: only {len(times)} usable samples in the window; need at least 10')
+        raise TaskError(f'{args.source}: only {len(times)} usable samples in the window; need at least 10 '
+                        f'(times count from {rec.time_base})')
+    bias_force = np.median(force, axis=0)
+    bias_torque = np.median(torque, axis=0)
+    planar = sensor.planar(force - bias_force, torque - bias_torque)
     noise = [axis_noise(times, planar[:, k], args.quantile) for k in range(3)]
-    eps = [n.proposal(args.margin, not args.exclude_offset) for n in noise]
-    print(f'{args.source}: {len(times)} samples over {np.ptp(times):.3f} s, plane {plane}, '
-          f'reaction sign {sign}', file=out)
-    print(f'{"axis":5} {"offset":>12} {"max dev":>12} {"q" + str(args.quantile):>12} {"drift":>12} '
-          f'{"epsilon":>12}', file=out)
-    for axis, unit, n, e in zip(AXES, UNITS, noise, eps):
-        print(f'{axis:5} {n.offset:12.6g} {n.max_dev:12.6g} {n.quantile_dev:12.6g} {n.drift:12.6g} '
-              f'{e:12.6g}  {unit}', file=out)
-        if not args.exclude_offset and abs(n.offset) > 10 * max(n.max_dev, 1e-12):
-            print(f'warning: {axis} offset {n.offset:.4g} {unit} is over 10x its noise; epsilon includes it. '
-                  'Zero (tare) the sensor before the task and pass --exclude-offset.', file=out)
-    lines = [
+    eps = [n.proposal(args.margin) for n in noise]
+    for axis, value in zip(AXES, eps):
+        reason = validate_value(f'epsilon.{axis}', value)
+        if reason:
+            raise TaskError(f'{args.source}: the proposed epsilon is not usable ({reason}): is this a '
+                            'recording of a resting sensor?')
+    for name, bias in (('bias.force', bias_force), ('bias.torque', bias_torque)):
+        reason = validate_value(name, bias.tolist())
+        if reason:
+            raise TaskError(f'{args.source}: the offset is not usable as a bias ({reason})')
+    resolution = tuple(float(values[f'epsilon.{a}']) for a in AXES) if all(
+        f'epsilon.{a}' in values for a in AXES) else None
+    report = [f'{args.source}: {len(times)} samples over {np.ptp(times):.3f} s (times from {rec.time_base}), '
+              f'plane {sensor.plane}, reaction sign {sensor.reaction_sign}',
+              f'{"axis":5} {"noise q" + format(args.quantile, "g"):>12} {"max dev":>12} {"drift":>12} '
+              f'{"epsilon":>12}']
+    report += [f'{a:5} {n.noise:12.6g} {n.max_dev:12.6g} {n.drift:12.6g} {e:12.6g}  {u}'
+               for a, u, n, e in zip(AXES, UNITS, noise, eps)]
+    report.append('bias.force  ' + ', '.join(f'{v:.6g}' for v in bias_force) + ' N (median, sensor frame)')
+    report.append('bias.torque ' + ', '.join(f'{v:.6g}' for v in bias_torque) + ' N*m')
+    warnings = signal_warnings(noise, resolution)
+    report += [f'warning: {w}' for w in warnings]
+    if warnings:
+        report.append('warning: this does not look like a recording of a resting sensor; the proposal '
+                      'would be far too wide. Record with nothing touching the part.')
+    print('\n'.join(report), file=sys.stderr)
+    params = {'/**': {'ros__parameters': {
+        'epsilon': {a: float(e) for a, e in zip(AXES, eps)},
+        'bias': {'force': [float(v) for v in bias_force], 'torque': [float(v) for v in bias_torque]},
+        'plane': sensor.plane, 'reaction_sign': sensor.reaction_sign}}}
+    text = '\n'.join([
         f'# Proposed by contact_state_tune estimate from {args.source}',
-        f'# {len(times)} samples over {np.ptp(times):.3f} s; margin {args.margin}, quantile {args.quantile};',
-        f'# offset {"excluded (sensor tared)" if args.exclude_offset else "included"}.',
-        *(f'#   {a}: offset {n.offset:.6g}, max dev {n.max_dev:.6g}, q {n.quantile_dev:.6g}, '
-          f'drift {n.drift:.6g} {u}' for a, u, n in zip(AXES, UNITS, noise)),
-        '/**:', '  ros__parameters:', '    epsilon:',
-        *(f'      {a}: {e!r}' for a, e in zip(AXES, eps)),
-        f'    plane: {plane}', f'    reaction_sign: {sign}', '']
+        f'# {len(times)} samples over {np.ptp(times):.3f} s; margin {args.margin:g}; noise = the '
+        f'{args.quantile:g} quantile of |deviation from the linear trend|;',
+        '# epsilon = margin x (noise + |drift|); bias = the median reading (the node subtracts it).',
+        *(f'#   {a}: noise {n.noise:.6g}, max dev {n.max_dev:.6g}, drift {n.drift:.6g} {u}'
+          for a, u, n in zip(AXES, UNITS, noise)),
+        *(f'# warning: {w}' for w in warnings),
+        yaml.safe_dump(params, sort_keys=False, default_flow_style=None)])
     if args.output:
-        Path(args.output).write_text('\n'.join(lines), encoding='utf-8')
-        print(f'wrote {args.output}', file=out)
+        write_text(args.output, text)
+        print(f'wrote {args.output}', file=sys.stderr)
     else:
-        print('\n'.join(lines), file=out)
+        out.write(text)
     return 0
 
 
@@ -144,18 +192,20 @@ class Interval:
 
 
 def read_labels(path: str, names: list[str]) -> list[Interval]:
-    """``start,end,situation`` rows (seconds, header stamps), sorted and checked."""
+    """``start,end,situation`` rows (seconds from the bag's first header stamp), sorted and checked."""
     out: list[Interval] = []
-    with open(path, newline='', encoding='utf-8') as handle:
-        reader = csv.DictReader(handle)
-        header = reader.fieldnames or []
+    with open_text(path, 'labels') as (handle, source):
+        header, records = csv_records(handle, source)
         if any(c not in header for c in ('start', 'end', 'situation')):
-            raise TaskError(f'{path}: header must have start,end,situation, got {reader.fieldnames}')
-        for line, row in enumerate(reader, start=2):
+            raise TaskError(f'{path}: header must have start,end,situation, got {header}')
+        for line, row in records:
             try:
-                start, end = float(row['start']), float(row['end'])
+                start, end = float(row['start'] or 'nan'), float(row['end'] or 'nan')
             except (TypeError, ValueError):
-                raise TaskError(f'{path}: line {line}: start and end must be numbers, got {row}') from None
+                raise TaskError(f'{path}: line {line}: start and end must be numbers, got {dict(row)}') \
+                    from None
+            if not (math.isfinite(start) and math.isfinite(end)):
+                raise TaskError(f'{path}: line {line}: start and end must be finite, got {dict(row)}')
             if not start < end:
                 raise TaskError(f'{path}: line {line}: start {start} must be before end {end}')
             if row['situation'] not in names:
@@ -202,8 +252,11 @@ def sweep_bag(bag: WrenchBag, config: EstimatorConfig, labels: list[Interval],
     starts = np.array([i.start for i in labels])
     ends = np.array([i.end for i in labels])
     columns = np.array([names.index(i.situation) for i in labels])
+    origin: float | None = None
     for chunk in bag.chunks():
-        t = chunk.stamp
+        if origin is None:
+            origin = float(chunk.stamp[0])
+        t = chunk.stamp - origin   # the tools' time base: seconds from the first message's stamp
         k = np.searchsorted(starts, t, side='right') - 1
         inside = (k >= 0) & (t <= ends[np.clip(k, 0, None)])
         for est, row in zip(estimators, rows):
@@ -276,21 +329,25 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='contact_state_tune', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', required=True)
     est = sub.add_parser('estimate', help='noise, offset and drift of a no-contact recording')
-    est.add_argument('source', help='bag, or CSV with fx,fy,tau (and optional t, seconds)')
+    est.add_argument('source', help='bag, or CSV with fx,fy,tau (sensor axes, sign applied) or the six raw '
+                     'columns force_x..torque_z, and an optional t (seconds)')
     est.add_argument('--topic', help='WrenchStamped topic of the bag')
-    est.add_argument('--params-file', help='params file giving plane and reaction_sign')
+    est.add_argument('--params-file', help='params file giving plane, reaction_sign (and epsilon, checked '
+                     'against the spread)')
     est.add_argument('--plane', help='xy, yz or zx (default from the params file, else xy)')
     est.add_argument('--reaction-sign', type=int, help='1 or -1 (default from the params file, else 1)')
-    est.add_argument('--start', type=float, help='window start, s from the first sample')
-    est.add_argument('--end', type=float, help='window end, s from the first sample')
-    est.add_argument('--quantile', type=float, default=0.999, help='quantile of |deviation| to report')
-    est.add_argument('--margin', type=float, default=1.2, help='safety factor on noise plus drift')
-    est.add_argument('--exclude-offset', action='store_true',
-                     help='the sensor is tared before each task: leave the offset out of epsilon')
-    est.add_argument('-o', '--output', help='write the proposed params YAML here (default: print it)')
+    est.add_argument('--start', type=float,
+                     help="window start: s from the first message's header stamp (CSV: the smallest t)")
+    est.add_argument('--end', type=float, help='window end, s, same time base')
+    est.add_argument('--quantile', type=float, default=1.0,
+                     help='noise = this quantile of |deviation from the linear trend| (1: the largest)')
+    est.add_argument('--margin', type=float, default=1.2, help='epsilon = margin x (noise + |drift|)')
+    est.add_argument('-o', '--output', help='write the proposed params YAML here (default: standard output; '
+                     'the report always goes to standard error)')
     sw = sub.add_parser('sweep', help='miss rate and ambiguity against epsilon scale factors')
     sw.add_argument('bag', help='bag with the wrenches')
-    sw.add_argument('labels', help='CSV start,end,situation (seconds, header stamp time)')
+    sw.add_argument('labels', help="CSV start,end,situation: seconds from the first message's header stamp "
+                    "(the time axis of contact_state_replay --plot)")
     sw.add_argument('--task', help='task YAML file (overrides task_file from --params-file)')
     sw.add_argument('--params-file', help='ROS params file for the node (epsilon, sensor_pose, ...)')
     sw.add_argument('--topic', help='WrenchStamped topic of the bag')

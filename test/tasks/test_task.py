@@ -138,3 +138,25 @@ def test_lazy_paper_recursion_agrees_with_the_vectorised_kernel(seed):
 def test_unknown_engine_is_refused(floor_task):
     with pytest.raises(ValueError, match='engine must be one of'):
         floor_task.classify((0, 1, 0), EPS, engine='fast')
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_minimal_matches_its_definition_by_brute_force(seed):
+    """``minimal``: compatible situations with no compatible proper sub-situation (by contact sets)."""
+    rng = np.random.default_rng(900 + seed)
+    task = random_task(rng, n_contacts=int(rng.integers(2, 5)), max_size=int(rng.integers(1, 4)))
+    if seed % 2:   # a duplicate contact set and a superset named out of order
+        task = Task('dup', task.contacts, [*task.situations, Situation('again', task.situations[1].contacts),
+                                           Situation('all', tuple(c.name for c in task.contacts))])
+    eps = rng.uniform(0.02, 0.3, 3)
+    wrenches = random_wrenches(rng, task, eps, 40)
+    flags = task.classify_batch(wrenches, eps)
+    minimal = task.minimal_flags(flags)
+    sets = [set(s.contacts) for s in task.situations]
+    for row, mins in zip(flags, minimal):
+        compatible = [j for j, ok in enumerate(row) if ok]
+        expected = [j for j in compatible if not any(sets[k] < sets[j] for k in compatible)]
+        assert [j for j, ok in enumerate(mins) if ok] == expected
+        names = [task.situation_names[j] for j in compatible]
+        assert task.minimal(names) == [task.situation_names[j] for j in expected]
+    assert minimal.any(axis=1).sum() == flags.any(axis=1).sum()   # something compatible: something minimal
