@@ -8,8 +8,8 @@ from bag_helpers import write_bag
 import numpy as np
 import pytest
 import rclpy
-import yaml
 from ros_helpers import new_context
+import yaml
 
 from contact_state_estimator import load_task
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
