@@ -160,13 +160,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--params-file', type=Path, default=DEFAULT_PARAMS, help='node parameters')
     parser.add_argument('--task', default='block_in_corner.yaml',
                         help='task file for the node and the stream')
-    parser.add_argument('--epsilon', nargs=3, type=float, default=[0.0625, 0.0625, 0.000665],
+    parser.add_argument('--noise', nargs=3, type=float, default=[0.0625, 0.0625, 0.000665],
                         metavar=('EX', 'EY', 'ET'),
-                        help='noise added to the stream (within the node epsilon)')
+                        help='half-widths of the uniform noise added to the stream (N, N, N*m); keep it within '
+                             "the node's epsilon, which comes from --params-file")
     parser.add_argument('--per-situation', type=int, default=3, help='samples per situation')
     parser.add_argument('--rate', type=float, default=50.0, help='publish rate, Hz')
     args = parser.parse_args(argv)
-    return run_demo(args.params_file, args.task, args.epsilon, args.per_situation, args.rate, sys.stdout)
+    return run_demo(args.params_file, args.task, args.noise, args.per_situation, args.rate, sys.stdout)
 
 
 if __name__ == '__main__':
