@@ -162,8 +162,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='task file for the node and the stream')
     parser.add_argument('--noise', nargs=3, type=float, default=[0.0625, 0.0625, 0.000665],
                         metavar=('EX', 'EY', 'ET'),
-                        help='half-widths of the uniform noise added to the stream (N, N, N*m); keep it within '
-                             "the node's epsilon, which comes from --params-file")
+                        help='half-widths of the uniform noise added to the stream (N, N, N*m); keep it '
+                             "within the node's epsilon, which comes from --params-file")
     parser.add_argument('--per-situation', type=int, default=3, help='samples per situation')
     parser.add_argument('--rate', type=float, default=50.0, help='publish rate, Hz')
     args = parser.parse_args(argv)
