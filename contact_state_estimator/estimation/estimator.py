@@ -13,6 +13,7 @@ when it is made, not on its first sample.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -130,6 +131,10 @@ class Estimator:
         self._bias_force = np.array(config.bias_force)
         self._bias_torque = np.array(config.bias_torque)
         self._subsets = config.task.proper_subsets.astype(np.float32)
+        self._subsets_t = np.ascontiguousarray(config.task.proper_subsets.T)   # bool: for sample()
+        self._bias_list = (list(config.bias_force), list(config.bias_torque))
+        self._axes_list = (a, b, n)
+        self._eps_list = self.eps.tolist()
 
     def accepts_frame(self, frame_id: str) -> bool:
         """Whether a sample in ``frame_id`` is to be classified."""
@@ -193,6 +198,46 @@ class Estimator:
                      eps: FloatArray | None = None) -> Classified:
         """One sample (a batch of one)."""
         return self.classify([force], [torque], [frame_id], eps)
+
+    def sample(self, values: Sequence[float], frame_id: str) -> Sample:
+        """One raw reading ``(fx, fy, fz, tx, ty, tz)``: the same result as :meth:`classify`, faster.
+
+        The node's path when a wake-up brings one or two messages: plain
+        floats where numpy would cost more than the arithmetic.
+        """
+        if self.config.frame_id and frame_id != self.config.frame_id:
+            return Sample(FRAME_MISMATCH)
+        bf, bt = self._bias_list
+        raw = [values[0] - bf[0], values[1] - bf[1], values[2] - bf[2],
+               values[3] - bt[0], values[4] - bt[1], values[5] - bt[2]]
+        s = self._sign
+        a, b, n = self._axes_list
+        x, y, z = s * raw[a], s * raw[b], s * raw[3 + n]
+        if not (all(math.isfinite(v) for v in values) and math.isfinite(x) and math.isfinite(y)
+                and math.isfinite(z)):
+            return Sample(NON_FINITE)
+        planar = np.array((x, y, z))
+        e = self._eps_list
+        uninformative = abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]
+        compatible = self.view.flags_one(planar, self.eps)
+        minimal = compatible & ~(compatible @ self._subsets_t)
+        w = self._to_task_t
+        wrench = (x * w[0, 0] + y * w[1, 0] + z * w[2, 0], x * w[0, 1] + y * w[1, 1] + z * w[2, 1],
+                  x * w[0, 2] + y * w[1, 2] + z * w[2, 2])
+        if not all(math.isfinite(v) for v in wrench):
+            return Sample(NON_FINITE)
+        return Sample(OK, wrench, compatible, minimal, uninformative)
+
+
+@dataclass(frozen=True)
+class Sample:
+    """The result of :meth:`Estimator.sample` (fields other than ``status`` are set when OK)."""
+
+    status: int
+    wrench: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    compatible: BoolArray | None = None
+    minimal: BoolArray | None = None
+    uninformative: bool = False
 
 
 def checked_epsilon(values: Sequence[float], what: str = 'epsilon') -> FloatArray:

@@ -41,6 +41,21 @@ class OutputPolicy:
         self._pending = 0                  #: inputs of the run not yet published
         self._last = -np.inf               #: time of the last emission
 
+    def step(self, key: bytes, now: float) -> list[Emission]:
+        """One classified input with compatible set ``key``: its emissions (row 0: it; -1: the held one)."""
+        if self.mode == EVERY_SAMPLE:
+            return [Emission(0, 1)]
+        if key != self._key:
+            out = [Emission(-1, self._pending)] if self._pending else []   # close the old run
+            out.append(Emission(0, 1))
+            self._key, self._pending, self._last = key, 0, now
+            return out
+        self._pending += 1
+        if now - self._last >= self.max_period:
+            count, self._pending, self._last = self._pending, 0, now
+            return [Emission(0, count)]
+        return []
+
     def choose(self, ok: BoolArray, compatible: BoolArray, now: float) -> tuple[list[Emission], int]:
         """Emissions for the classified rows (``ok``) of one batch, in order.
 
@@ -53,19 +68,11 @@ class OutputPolicy:
             return [Emission(int(i), 1) for i in rows], -1
         out: list[Emission] = []
         packed = np.packbits(compatible, axis=1) if len(rows) else compatible
-        last_row = -1
+        last_row = -1   # the latest unpublished row of this batch, if the run has one here
         for i in rows:
-            key = packed[i].tobytes()
-            if key != self._key:
-                if self._pending:
-                    out.append(Emission(last_row, self._pending))   # close the old run
-                out.append(Emission(int(i), 1))
-                self._key, self._pending, self._last = key, 0, now
-            else:
-                self._pending += 1
-                if now - self._last >= self.max_period:
-                    out.append(Emission(int(i), self._pending))
-                    self._pending, self._last = 0, now
+            for emission in self.step(packed[i].tobytes(), now):
+                out.append(Emission(int(i), emission.samples) if emission.row == 0 else
+                           Emission(last_row, emission.samples))
             last_row = int(i) if self._pending else -1
         return out, last_row
 

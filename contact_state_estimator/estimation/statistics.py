@@ -79,6 +79,22 @@ class Statistics:
             self.time_total.add(classified, seconds)
             self.time_window.add(classified, seconds)
 
+    def record_sample(self, status: int, seconds: float, empty: bool, uninformative: bool) -> None:
+        """Count one sample (the single-sample path)."""
+        with self.lock:
+            self.received += 1
+            self.window_count += 1
+            if status == NON_FINITE:
+                self.non_finite += 1
+            elif status == FRAME_MISMATCH:
+                self.frame_mismatch += 1
+            else:
+                self.classified += 1
+                self.empty += empty
+                self.uninformative += uninformative
+                self.time_total.add(1, seconds)
+                self.time_window.add(1, seconds)
+
     def count_malformed(self, n: int = 1) -> None:
         """Messages that could not be decoded (counted as received, not classified)."""
         with self.lock:

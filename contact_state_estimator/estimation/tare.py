@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..geometry.cones import FloatArray
 from .sensor import PLANES
@@ -58,7 +59,7 @@ class TareCollector:
         """True once enough samples arrived, or one made the tare fail."""
         return bool(self.error) or self._taken >= self.count
 
-    def add(self, force: FloatArray, torque: FloatArray) -> None:
+    def add(self, force: ArrayLike, torque: ArrayLike) -> None:
         """Raw readings ``(N, 3)`` each, in arrival order; the surplus is ignored."""
         if self.done:
             return

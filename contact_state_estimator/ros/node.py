@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import struct
 import sys
 import threading
 import time
@@ -32,6 +33,7 @@ from ..errors import TaskError
 from ..estimation.estimator import (
     FRAME_MISMATCH,
     NON_FINITE,
+    OK,
     Classified,
     Estimator,
     EstimatorConfig,
@@ -42,7 +44,7 @@ from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, validate_value
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
-from ..io.cdr import SituationsEncoder, decode_wrenches, with_samples
+from ..io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches, with_samples
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
 
@@ -68,6 +70,8 @@ DIAGNOSTICS_TOPIC = '/diagnostics'
 TASK_TOPIC = '~/task'
 TARE_SERVICE = '~/tare'
 CLASSIFY_SERVICE = '~/classify'
+#: Wake-ups that bring at most this many messages take the single-sample path (numpy pays off beyond).
+SMALL_BATCH = 2
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
 
@@ -238,7 +242,11 @@ class ContactStateEstimatorNode(Node):
             self.stats.published += 1
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
-        """One wake-up's messages: decode, classify as one batch, publish."""
+        """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
+        if len(raw) <= SMALL_BATCH:
+            for data in raw:
+                self._one(data)
+            return
         decoded = decode_wrenches(raw)
         if decoded.bad:
             self.stats.count_malformed(len(decoded.bad))
@@ -246,6 +254,39 @@ class ContactStateEstimatorNode(Node):
                                     f'{decoded.bad[0][1]}')
         if decoded.frames:
             self.process_batch(decoded.force, decoded.torque, decoded.frames, decoded.sec, decoded.nanosec)
+
+    def _one(self, data: bytes) -> None:
+        """One message: the single-sample path (same results as process_batch)."""
+        try:
+            sec, nanosec, frame, six = decode_wrench(data)
+        except (CdrError, struct.error, TypeError) as exc:
+            self.stats.count_malformed()
+            self._warn('malformed', f'skipping a malformed WrenchStamped message: {exc}')
+            return
+        snapshot = self._snapshot
+        start = time.perf_counter()
+        s = snapshot.estimator.sample(six, frame)
+        ok = s.status == OK
+        compatible = s.compatible if ok else None
+        empty = compatible is not None and not compatible.any()
+        self.stats.record_sample(s.status, time.perf_counter() - start, empty, s.uninformative)
+        if self._tare is not None and s.status != FRAME_MISMATCH:
+            self._feed_tare_one(six)
+        if not ok or empty:
+            self._report_sample(s.status, frame, snapshot.estimator)
+        if compatible is None or s.minimal is None:
+            return
+        emissions = snapshot.policy.step(np.packbits(compatible).tobytes(), time.monotonic())   # as choose()
+        if not emissions and not snapshot.policy.pending:
+            return
+        prefix = snapshot.encoder.encode_prefix(sec, nanosec, frame, np.flatnonzero(compatible).tolist(),
+                                                np.flatnonzero(s.minimal).tolist(), s.uninformative, s.wrench)
+        for emission in emissions:
+            head = prefix if emission.row == 0 else snapshot.held
+            self._output.publish(head + with_samples(emission.samples))
+        self.stats.published += len(emissions)
+        if snapshot.policy.pending:
+            snapshot.held = prefix
 
     def process_batch(self, force: Any, torque: Any, frames: list[str], sec: list[int],
                       nanosec: list[int]) -> None:
@@ -275,6 +316,16 @@ class ContactStateEstimatorNode(Node):
                                    np.flatnonzero(batch.minimal[hold]).tolist(),
                                    bool(batch.uninformative[hold]), batch.wrench[hold])
 
+    def _report_sample(self, status: int, frame: str, estimator: Estimator) -> None:
+        if status == NON_FINITE:
+            self._warn('non_finite', 'skipping a wrench with NaN or inf components')
+        elif status == FRAME_MISMATCH:
+            self._warn('frame_mismatch', f"skipping a wrench in frame '{frame[:200]}', expected "
+                                         f"'{estimator.config.frame_id}'")
+        else:
+            self._warn('empty', 'no contact situation is compatible with the measured wrench '
+                                '(unexpected contact, or a wrong model, epsilon or bias)')
+
     def _report_skips(self, batch: Classified, frames: list[str], estimator: Estimator) -> None:
         status = batch.status
         if (status == NON_FINITE).any():
@@ -289,6 +340,11 @@ class ContactStateEstimatorNode(Node):
                                 '(unexpected contact, or a wrong model, epsilon or bias)')
 
     # -- tare --------------------------------------------------------------------------------
+
+    def _feed_tare_one(self, six: Any) -> None:
+        with self._tare_lock:
+            if self._tare is not None:
+                self._tare.add([six[:3]], [six[3:]])
 
     def _feed_tare(self, batch: Classified, force: Any, torque: Any) -> None:
         keep = batch.status != FRAME_MISMATCH

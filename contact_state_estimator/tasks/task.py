@@ -32,6 +32,10 @@ class Situation:
 
 def validate_epsilon(eps: ArrayLike, what: str = 'epsilon') -> FloatArray:
     """Return ``eps`` as a float array of 3 finite values >= 0, or raise TaskError."""
+    if isinstance(eps, np.ndarray) and eps.shape == (3,) and eps.dtype == np.float64:   # the common case
+        a, b, c = eps.tolist()
+        if a >= 0 and b >= 0 and c >= 0 and math.isfinite(a + b + c):
+            return eps
     try:
         values = np.array(eps, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
@@ -82,6 +86,7 @@ class Task:
         self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
         self._kernels: dict[str, Kernel | SeparatingAxisKernel] = {}
         self._subsets: BoolArray | None = None
+        self._names = [s.name for s in self.situations]
 
     def prepare(self, engine: str | None = None) -> None:
         """Build the engine's kernel now (it is otherwise built on first use)."""
@@ -130,9 +135,22 @@ class Task:
         ``engine``: 'separating_axis' (default) or 'paper' (conditions (8)-(16));
         both are exact and give the same answer.
         """
-        row = _wrench_array(np.reshape(np.asarray(wrench, dtype=np.float64), (1, -1)))
-        flags = self._kernel(engine).evaluate(row, validate_epsilon(eps))[0]
-        return [s.name for s, ok in zip(self.situations, flags) if ok]
+        g = np.asarray(wrench, dtype=np.float64)
+        if g.shape != (3,) or not all(math.isfinite(v) for v in g.tolist()):
+            g = _wrench_array(np.reshape(g, (1, -1)))[0]   # raises the ValueError that says why
+        kernel = self._kernel(engine)
+        checked = validate_epsilon(eps)
+        if isinstance(kernel, SeparatingAxisKernel):
+            flags = kernel.evaluate_one(g, checked)
+        else:
+            flags = kernel.evaluate(g.reshape(1, 3), checked)[0]
+        return [name for name, ok in zip(self._names, flags.tolist()) if ok]
+
+    def flags_one(self, g: FloatArray, eps: FloatArray) -> BoolArray:
+        """``flags`` of one checked sample ``g`` (3,): the fast path of the default engine."""
+        kernel = self._kernel(None)
+        assert isinstance(kernel, SeparatingAxisKernel)
+        return kernel.evaluate_one(g, eps)
 
     def flags(self, rows: FloatArray, eps: FloatArray) -> BoolArray:
         """``classify_batch`` without input checks, for callers that validated already.

@@ -400,3 +400,62 @@ def test_bad_start_value_raises_with_the_reason(ros):
     with pytest.raises(TaskError, match='plane must be one of'):
         ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter('task_file', value=TASK), Parameter('plane', value='xyz')])
+
+
+def test_malformed_messages_are_counted_and_the_node_lives_on(ros):
+    from rclpy.serialization import serialize_message
+    node, probe = start(ros)
+    good = serialize_message(wrench_msg(*PUSH, 'block', sec=3))
+    for data in (b'\x00\x01\x00\x00\x01', good[:20], good[:12] + b'\xff\xff\xff\x7f' + good[16:]):
+        seen = node.stats.received
+        probe.pub.publish(data)
+        assert probe.spin_until(lambda seen=seen: node.stats.received > seen)
+    assert node.stats.malformed == 3 and node.stats.classified == 0
+    assert [r.header.stamp.sec for r in send(node, probe, [wrench_msg(*PUSH, 'block', sec=4)])] == [4]
+
+
+def test_a_burst_takes_the_batch_path_with_the_same_results(ros):
+    node, probe = start(ros)
+    task = load_task(TASK)
+    samples = labelled_samples(np.random.default_rng(12), task, np.array(EPS), 3)
+    first = len(probe.results)
+    for i, (_, w) in enumerate(samples):   # no waiting: the node drains several per wake-up
+        probe.pub.publish(wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], 'block', sec=i))
+    assert probe.spin_until(lambda: len(probe.results) - first >= len(samples), 10)
+    results = probe.results[first:]
+    assert [r.header.stamp.sec for r in results] == list(range(len(samples)))
+    for (_, w), result in zip(samples, results):
+        assert list(result.compatible) == task.classify(w, EPS)
+        assert list(result.minimal) == task.minimal(task.classify(w, EPS))
+
+
+A_WRENCH = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])     # v2 on the floor
+B_WRENCH = ([0.0, 3.0, 0.0], [0.0, 0.0, -0.12])    # v1 on the floor
+
+
+def test_on_change_publishes_changes_and_closes_runs(ros):
+    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 60.0})
+    sets = 'AAABBA'
+    msgs = [wrench_msg(*(A_WRENCH if s == 'A' else B_WRENCH), 'block', sec=k) for k, s in enumerate(sets)]
+    results = send(node, probe, msgs)
+    assert [(r.header.stamp.sec, r.samples) for r in results] == [(0, 1), (2, 2), (3, 1), (4, 1), (5, 1)]
+    assert sum(r.samples for r in results) == len(sets)
+    assert 'v2_on_floor' in results[0].minimal and 'v1_on_floor' in results[2].minimal
+
+
+def test_on_change_flushes_a_run_after_max_period_without_input(ros):
+    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 0.2})
+    results = send(node, probe, [wrench_msg(*A_WRENCH, 'block', sec=k) for k in range(3)])
+    assert [(r.header.stamp.sec, r.samples) for r in results] == [(0, 1)]
+    assert probe.spin_until(lambda: len(probe.results) >= 2, 3.0)
+    flushed = probe.results[-1]
+    assert (flushed.header.stamp.sec, flushed.samples) == (2, 2)
+
+
+def test_a_parameter_change_applies_between_samples(ros):
+    node, probe = start(ros)
+    before = send(node, probe, [wrench_msg(*PUSH, 'block', sec=1)])
+    assert node.set_parameters_atomically([Parameter(f'epsilon.{a}', value=10.0) for a in ('fx', 'fy', 'tau')]
+                                          ).successful
+    after = send(node, probe, [wrench_msg(*PUSH, 'block', sec=2)])
+    assert before[0].uninformative is False and after[0].uninformative is True

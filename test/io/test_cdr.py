@@ -1,0 +1,108 @@
+"""Hand-written CDR against rclpy's own serialiser: valid, random and malformed messages."""
+
+from __future__ import annotations
+
+import math
+import struct
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from ros_helpers import wrench_msg
+
+from contact_state_estimator.io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches
+from contact_state_msgs.msg import ContactSituations
+
+FRAMES = ['', 'a', 'ab', 'abc', 'abcd', 'sensor_link', 'blöck', '帧', 'x' * 300]
+
+
+@pytest.mark.parametrize('frame', FRAMES)
+def test_decode_equals_rclpy(frame):
+    rng = np.random.default_rng(len(frame))
+    for _ in range(20):
+        force, torque = rng.normal(0, 100, 3), rng.normal(0, 1, 3)
+        sec, nanosec = int(rng.integers(-2**31, 2**31)), int(rng.integers(0, 2**32))
+        data = serialize_message(wrench_msg(force, torque, frame, sec, nanosec))
+        got = decode_wrench(data)
+        assert got[:3] == (sec, nanosec, frame)
+        assert got[3] == tuple(force.tolist()) + tuple(torque.tolist())
+
+
+def test_special_floats_are_decoded_as_they_are():
+    data = serialize_message(wrench_msg([math.nan, math.inf, -math.inf], [-0.0, 1e308, 5e-324]))
+    values = decode_wrench(data)[3]
+    assert math.isnan(values[0]) and values[1:3] == (math.inf, -math.inf) and values[3:] == (-0.0, 1e308, 5e-324)
+
+
+def _valid(frame='frame'):
+    return serialize_message(wrench_msg([1, 2, 3], [4, 5, 6], frame, 7, 8))
+
+
+@pytest.mark.parametrize(('data', 'reason'), [
+    (b'', 'too short'),
+    (b'\x00\x01\x00', 'too short'),
+    (b'\x00\x02\x00\x00' + _valid()[4:], 'unknown CDR encapsulation'),
+    (_valid()[:10], 'too short for a Header'),
+    (_valid()[:-1], 'too short for the wrench'),
+    (_valid()[:20], 'runs past the end'),
+    (_valid()[:12] + struct.pack('<I', 0) + _valid()[16:], 'length 0 is not valid'),
+    (_valid()[:12] + struct.pack('<I', 10**9) + _valid()[16:], 'is not valid'),
+    (_valid()[:12] + struct.pack('<I', 5000) + _valid()[16:], 'runs past the end'),
+    (_valid('abc')[:16] + b'ab\xff\x00' + _valid('abc')[20:], 'not UTF-8'),
+    (_valid('abc')[:16] + b'abcd' + _valid('abc')[20:], 'not NUL-terminated'),
+])
+def test_malformed_messages_are_cdr_errors(data, reason):
+    with pytest.raises(CdrError, match=reason):
+        decode_wrench(data)
+
+
+def test_a_batch_keeps_the_good_and_lists_the_bad():
+    good = [_valid('a'), _valid('b')]
+    decoded = decode_wrenches([good[0], b'\x00\x01', good[1], 'not bytes'])   # type: ignore[list-item]
+    assert decoded.frames == ['a', 'b'] and [i for i, _ in decoded.bad] == [1, 3]
+    assert decoded.force.shape == (2, 3)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.binary(max_size=200))
+def test_fuzz_random_bytes_end_in_a_result_or_a_cdr_error(data):
+    try:
+        sec, nanosec, frame, values = decode_wrench(data)
+    except CdrError:
+        return
+    assert isinstance(frame, str) and len(values) == 6
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.data())
+def test_fuzz_mutated_messages(data):
+    raw = bytearray(_valid(data.draw(st.sampled_from(FRAMES))))
+    for _ in range(data.draw(st.integers(1, 4))):
+        raw[data.draw(st.integers(0, len(raw) - 1))] = data.draw(st.integers(0, 255))
+    cut = data.draw(st.integers(0, len(raw)))
+    try:
+        decode_wrench(bytes(raw[:cut]))
+    except CdrError:
+        pass
+
+
+@pytest.mark.parametrize('frame', FRAMES)
+def test_encoded_results_deserialise_to_the_same_message(frame):
+    names = ['free', 'a', 'bb', 'ccc', 'dddd', 'ü', 'longer_situation_name']
+    encoder = SituationsEncoder('task', names)
+    rng = np.random.default_rng(len(frame))
+    for _ in range(40):
+        compatible = sorted(rng.choice(len(names), int(rng.integers(0, len(names) + 1)), replace=False).tolist())
+        minimal = compatible[:int(rng.integers(0, len(compatible) + 1))]
+        wrench = rng.normal(0, 5, 3).tolist()
+        sec, nanosec, samples = int(rng.integers(-2**31, 2**31)), int(rng.integers(0, 2**32)), int(rng.integers(1, 2**32))
+        data = encoder.encode(sec, nanosec, frame, compatible, minimal, bool(len(compatible) % 2), wrench, samples)
+        expected = ContactSituations(task='task', compatible=[names[i] for i in compatible],
+                                     minimal=[names[i] for i in minimal], uninformative=bool(len(compatible) % 2),
+                                     samples=samples)
+        expected.header.frame_id, expected.header.stamp.sec, expected.header.stamp.nanosec = frame, sec, nanosec
+        expected.wrench = wrench
+        assert len(data) == len(serialize_message(expected))   # same layout (padding bytes are unspecified)
+        assert deserialize_message(data, ContactSituations) == expected
