@@ -1,9 +1,27 @@
-"""Node benchmark: the console script in its own process, fed at a fixed rate.
+"""Node benchmark: the console script in its own process, fed at a fixed rate, against a bare echo.
 
-This process publishes ``WrenchStamped`` at the rate (header stamp = send
-time), receives the results, and reports sent, received, drops,
-publish-to-result latency and the node's CPU and RSS.  Run alone with
-``.venv/bin/python benchmarks/node_bench.py --rates 1000 7000 --duration 30``.
+Three processes share the machine: this one publishes ``WrenchStamped`` at
+the rate (header stamp = send time), the node (or the bare echo) handles
+them, and a receiver process collects the results (raw: stamp, samples and
+the compatible set).  Reported per case: sent, accounted for (the sum of
+``samples``), drops, publish-to-result latency, and each process's CPU, and
+for the node its RSS.
+
+The **echo** is the ceiling: the same wrench thread (``WrenchInput``), the
+same raw decode and encode and ``publish(bytes)``, but no classification.
+
+Cases (``--cases``):
+
+- ``rate``: every_sample at each ``--rates`` rate, node and echo interleaved;
+- ``on_change``: on_change at 7 kHz;
+- ``params``: 1 kHz while a fourth process sets ``epsilon.tau`` 10 times a
+  second between two values; every result must equal one of the two
+  configurations' classification of its input;
+- ``first``: the first sample after start and after a parameter set, in
+  process (the kernel is built with the configuration, not on first use);
+- ``rss``: RSS of the node every 10 s over ``--long`` seconds at 1 kHz.
+
+Run alone: ``.venv/bin/python benchmarks/node_bench.py --cases rate --rates 1000 --duration 10``.
 """
 
 from __future__ import annotations
@@ -12,15 +30,20 @@ import argparse
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
+import tempfile
 import time
+from typing import Any
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
+TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1
+TAU = (0.000665, 0.0025)   #: the two epsilon.tau values of the params case
 
 
 def _proc_stats(pid: int) -> tuple[float, float]:
@@ -35,23 +58,48 @@ def _proc_stats(pid: int) -> tuple[float, float]:
     return cpu, rss
 
 
-def receive(out: Path, idle: float) -> int:
-    """Receiver process: collect results until ``idle`` s without one; save (stamp, arrival) ns."""
-    import struct
+def _self_cpu() -> float:
+    t = os.times()
+    return t.user + t.system
 
+
+def compatible_names(data: bytes) -> bytes:
+    """The ``compatible`` list of a serialized ContactSituations, joined by commas (a tiny CDR walk)."""
+    position = 8                                        # after the encapsulation and the stamp (payload-relative)
+    for _ in range(2):                                  # header.frame_id, task
+        position += (-position) % 4
+        (length,) = struct.unpack_from('<I', data, 4 + position)
+        position += 4 + length
+    position += (-position) % 4
+    (count,) = struct.unpack_from('<I', data, 4 + position)
+    position += 4
+    names = []
+    for _ in range(count):
+        position += (-position) % 4
+        (length,) = struct.unpack_from('<I', data, 4 + position)
+        names.append(data[4 + position + 4:4 + position + 3 + length])
+        position += 4 + length
+    return b','.join(names)
+
+
+def receive(out: Path, idle: float) -> int:
+    """Receiver process: collect results until ``idle`` s without one; save arrivals and sets."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from contact_state_msgs.msg import ContactSituations
 
-    rows: list[tuple[int, int]] = []
+    rows: list[tuple[int, int, int]] = []
+    sets: list[bytes] = []
     last = [time.monotonic()]
 
-    def on_result(data: bytes) -> None:   # raw: the stamp is the first field after the CDR header
+    def on_result(data: bytes) -> None:
         now = time.time_ns()
         sec, nanosec = struct.unpack_from('<iI', data, 4)
-        rows.append((sec * 10**9 + nanosec, now))
+        samples = struct.unpack_from('<I', data, len(data) - 4)[0]
+        rows.append((sec * 10**9 + nanosec, now, samples))
+        sets.append(compatible_names(data))
         last[0] = time.monotonic()
 
     rclpy.init()
@@ -63,15 +111,82 @@ def receive(out: Path, idle: float) -> int:
     start = time.monotonic()
     while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
         executor.spin_once(timeout_sec=0.05)
-    np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 2))
+    np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
+    Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
+    cpu = _self_cpu()
+    Path(str(out) + '.cpu').write_text(f'{cpu}')
     rclpy.try_shutdown()
     return 0
 
 
-def run_rate(rate: float, duration: float) -> dict[str, float]:
-    """One run at ``rate`` Hz for ``duration`` s, with node and receiver in their own processes."""
-    import tempfile
+def echo() -> int:
+    """The ceiling: the node's input thread, decode, encode and publish, without classification."""
+    from geometry_msgs.msg import WrenchStamped
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
 
+    from contact_state_estimator.io.cdr import SituationsEncoder, decode_wrench, with_samples
+    from contact_state_estimator.ros.node import OUTPUT_QOS, sensor_qos
+    from contact_state_estimator.ros.wrench_input import WrenchInput
+    from contact_state_msgs.msg import ContactSituations
+
+    rclpy.init()
+    node = rclpy.create_node('contact_state_estimator')
+    pub = node.create_publisher(ContactSituations, 'contact_situations', OUTPUT_QOS)
+    encoder = SituationsEncoder('echo', ['free'])
+
+    def on_batch(raw: list[bytes]) -> None:
+        for data in raw:
+            sec, nanosec, frame, six = decode_wrench(data)
+            pub.publish(encoder.encode_prefix(sec, nanosec, frame, [0], [0], False, six[:3]) + with_samples(1))
+
+    wrench_input = WrenchInput(node, WrenchStamped, 'wrench', sensor_qos(1000), on_batch, print)
+    wrench_input.start()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        wrench_input.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def set_params(duration: float, rate: float) -> int:
+    """Parameter-set process: alternate epsilon.tau between the two TAU values at ``rate`` Hz."""
+    from rcl_interfaces.srv import SetParameters
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    rclpy.init()
+    node = rclpy.create_node('node_bench_params')
+    client = node.create_client(SetParameters, '/contact_state_estimator/set_parameters')
+    client.wait_for_service(timeout_sec=30)
+    end = time.monotonic() + duration
+    k = 0
+    while time.monotonic() < end:
+        request = SetParameters.Request(parameters=[Parameter('epsilon.tau', value=TAU[k % 2]).to_parameter_msg()])
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(node, future, timeout_sec=5)
+        k += 1
+        time.sleep(max(0.0, 1.0 / rate - 0.002))
+    print(k)
+    rclpy.try_shutdown()
+    return 0
+
+
+def _wrenches(n: int, seed: int = 0) -> np.ndarray:
+    """Model-like pushes into the corner: mostly a few repeating sets, as a real contact gives."""
+    rng = np.random.default_rng(seed)
+    rows = rng.normal(0, 0.5, (n, 3)) + [0.0, 4.0, 0.0]
+    rows[:, 2] = 0.04 * rows[:, 1] + rng.normal(0, 0.004, n)
+    return rows
+
+
+def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
+             params_rate: float = 0.0, rss_every: float = 0.0) -> dict[str, Any]:
+    """One run; ``target`` is 'node' or 'echo'."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -82,18 +197,21 @@ def run_rate(rate: float, duration: float) -> dict[str, float]:
     env.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 30))
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-    script = Path(sys.executable).parent / 'contact_state_estimator'
-    node_proc = subprocess.Popen([str(script), '--ros-args', '--params-file', str(PARAMS),
-                                  '--log-level', 'warn'], env=env, stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL)
+    if target == 'node':
+        command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
+                   str(PARAMS), '-p', f'output.mode:={mode}', '--log-level', 'warn']
+    else:
+        command = [sys.executable, __file__, '--echo']
+    node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)], env=env)
+    setter = None
+    rss: list[float] = []
     rclpy.init()
     try:
         node = rclpy.create_node('node_bench')
         pub = node.create_publisher(WrenchStamped, 'wrench',
                                     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        # Warm up until the node has a subscriber and the receiver has seen a result.
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and (pub.get_subscription_count() == 0
                                                or node.count_subscribers('contact_situations') == 0):
@@ -101,60 +219,184 @@ def run_rate(rate: float, duration: float) -> dict[str, float]:
         for _ in range(20):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
             time.sleep(0.1)
+        if params_rate:
+            setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
+                                      env=env, stdout=subprocess.PIPE, text=True)
+            time.sleep(1.0)
         cpu0, rss0 = _proc_stats(node_proc.pid)
-        wall0 = time.monotonic()
-        rng = np.random.default_rng(0)
-        forces = rng.normal(0, 2, (1000, 3)) + [0, 4, 0]
+        self0, wall0 = _self_cpu(), time.monotonic()
+        rows = _wrenches(1000)
         sent = 0
+        sent_stamps: list[int] = []
         start = time.perf_counter()
         total = int(rate * duration)
+        next_rss = time.monotonic()
         while sent < total:
-            # Catch-up pacing: publish whatever is due, then sleep 0.5 ms (no busy wait).
+            # Catch-up pacing: publish whatever is due, then sleep 0.2 ms (no busy wait).
             due = min(total, int((time.perf_counter() - start) * rate) + 1)
             while sent < due:
-                f = forces[sent % 1000]
+                f = rows[sent % 1000]
                 now = time.time_ns()
-                pub.publish(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, 0.04 * f[1]], 'block',
-                                       now // 10**9, now % 10**9))
+                pub.publish(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block', now // 10**9, now % 10**9))
+                sent_stamps.append(now)
                 sent += 1
-            time.sleep(0.0005)
+            if rss_every and time.monotonic() >= next_rss:
+                rss.append(_proc_stats(node_proc.pid)[1])
+                next_rss += rss_every
+            time.sleep(0.0002)
         achieved = sent / (time.perf_counter() - start)
+        self1 = _self_cpu()
         time.sleep(1.0)
         cpu1, rss1 = _proc_stats(node_proc.pid)
         wall1 = time.monotonic()
     finally:
         rclpy.try_shutdown()
         receiver.wait(timeout=120)
+        if setter is not None:
+            setter.wait(timeout=120)
         node_proc.send_signal(signal.SIGINT)
         try:
             node_proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             node_proc.kill()
-    rows = np.load(out)
-    rows = rows[rows[:, 0] < WARM_UP * 10**9]
-    lat = (rows[:, 1] - rows[:, 0]) / 1e6
-    received = len(rows)
-    return {'rate': rate, 'achieved': achieved, 'sent': sent, 'received': received,
-            'drops': sent - received, 'p50_ms': float(np.median(lat)) if len(lat) else float('nan'),
-            'p99_ms': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
-            'cpu_pct': 100 * (cpu1 - cpu0) / (wall1 - wall0), 'rss0': rss0, 'rss1': rss1,
-            'exit': float(node_proc.returncode if node_proc.returncode is not None else -1)}
+    data = np.load(out)
+    blob = Path(str(out) + '.sets').read_bytes()
+    sets, k = [], 0
+    while k < len(blob):
+        n = struct.unpack_from('<I', blob, k)[0]
+        sets.append(blob[k + 4:k + 4 + n])
+        k += 4 + n
+    keep = data[:, 0] < WARM_UP * 10**9
+    data, sets = data[keep], [s for s, ok in zip(sets, keep) if ok]
+    lat = (data[:, 1] - data[:, 0]) / 1e6
+    accounted = int(data[:, 2].sum())
+    result = {'rate': rate, 'achieved': achieved, 'sent': sent, 'messages': len(data), 'accounted': accounted,
+              'drops': sent - accounted,
+              'p50_ms': float(np.median(lat)) if len(lat) else float('nan'),
+              'p99_ms': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
+              'cpu_pct': 100 * (cpu1 - cpu0) / (wall1 - wall0),
+              'us_per_msg': 1e6 * (cpu1 - cpu0) / max(sent, 1),
+              'publisher_cpu_pct': 100 * (self1 - self0) / (wall1 - wall0),
+              'receiver_cpu_s': float(Path(str(out) + '.cpu').read_text()),
+              'rss0': rss0, 'rss1': rss1, 'rss': rss,
+              'exit': node_proc.returncode if node_proc.returncode is not None else -1,
+              'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
+    if setter is not None:
+        result['param_sets'] = int((setter.stdout.read() if setter.stdout else '0').strip() or 0)
+    return result
 
 
-def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0)) -> list[str]:
-    """Markdown rows for the node at each rate."""
+def _consistency(result: dict[str, Any]) -> tuple[int, int]:
+    """(results equal to one of the two configurations' classification of their input, results checked)."""
+    from contact_state_estimator import load_task
+
+    task = load_task(TASK)
+    rows = _wrenches(1000)
+    expected = []
+    for tau in TAU:
+        flags = task.classify_batch(rows, np.array([0.0625, 0.0625, tau]))
+        expected.append([','.join(n for n, ok in zip(task.situation_names, f) if ok).encode() for f in flags])
+    index = np.searchsorted(result['sent_stamps'], result['stamps'])
+    good = sum(1 for i, got in zip(index, result['sets']) if got in (expected[0][i % 1000], expected[1][i % 1000]))
+    return good, len(index)
+
+
+def first_sample() -> list[str]:
+    """In process: the first sample's cost after start and after a parameter set."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
+
+    from contact_state_estimator.ros.messages import wrench_msg
+    from contact_state_estimator.ros.node import ContactStateEstimatorNode
+
+    data = serialize_message(wrench_msg([0.3, 4.0, 0.0], [0.0, 0.0, 0.16], 'block'))
+    out = []
+    for trial in range(5):
+        context = Context()
+        rclpy.init(context=context)
+        node = ContactStateEstimatorNode(context=context, parameter_overrides=[
+            Parameter('task_file', value=str(TASK))])
+        t = time.perf_counter()
+        node._one(data)
+        after_start = time.perf_counter() - t
+        node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
+        t = time.perf_counter()
+        node._one(data)
+        after_set = time.perf_counter() - t
+        t = time.perf_counter()
+        node._one(data)
+        steady = time.perf_counter() - t
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        out.append((after_start, after_set, steady))
+    med = np.median(np.array(out), axis=0) * 1e6
+    return ['## 5. First sample (in process, median of 5 node starts)', '',
+            '| after start | after a parameter set | steady state |', '|---|---|---|',
+            f'| {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |', '',
+            'The kernel is built with each configuration (at start, and in the parameter set), not on the '
+            'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.']
+
+
+def _row(label: str, r: dict[str, Any]) -> str:
+    return (f'| {label} | {r["rate"]:,.0f} Hz ({r["achieved"]:,.0f}) | {r["sent"]:,} | {r["messages"]:,} | '
+            f'{r["accounted"]:,} | {r["drops"]:,} | {r["p50_ms"]:.2f} ms | {r["p99_ms"]:.2f} ms | '
+            f'{r["cpu_pct"]:.0f} % ({r["us_per_msg"]:.0f} µs/msg) | {r["publisher_cpu_pct"]:.0f} % | '
+            f'{r["receiver_cpu_s"]:.1f} s | {r["rss0"]:.0f} → {r["rss1"]:.0f} MiB |')
+
+
+HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | drops | latency p50 | latency p99 | '
+          'CPU | publisher CPU | receiver CPU | RSS start → end |',
+          '|---|---|---|---|---|---|---|---|---|---|---|---|']
+
+
+def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
+                 cases: tuple[str, ...] = ('rate', 'on_change', 'params', 'first', 'rss'),
+                 long: float = 600.0) -> list[str]:
+    """Markdown for the node's cases."""
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
-             f'Three processes: the publisher (this one), the node, and a receiver of its results; '
-             f'{duration:g} s per rate; latency is result arrival minus the header stamp set at publish '
-             '(one clock). The node spins the default SingleThreadedExecutor; 2 cores for all three.', '',
-             '| rate (achieved) | sent | received | drops | latency p50 | latency p99 | node CPU | '
-             'node RSS start → end | exit |',
-             '|---|---|---|---|---|---|---|---|---|']
-    for rate in rates:
-        r = run_rate(rate, duration)
-        lines.append(f'| {rate:,.0f} Hz ({r["achieved"]:,.0f}) | {r["sent"]:,} | {r["received"]:,} | '
-                     f'{r["drops"]:,} | {r["p50_ms"]:.2f} ms | {r["p99_ms"]:.2f} ms | {r["cpu_pct"]:.0f} % | '
-                     f'{r["rss0"]:.0f} → {r["rss1"]:.0f} MiB | {r["exit"]:.0f} |')
+             f'Publisher (this process), node or echo, and receiver share 2 cores; {duration:g} s per run, '
+             f'{repeats} runs per case, node and echo interleaved; latency is result arrival minus the header '
+             'stamp set at publish (one clock). "inputs accounted" sums the results\' `samples`.', '']
+    if 'rate' in cases:
+        for rate in rates:
+            lines += [f'### every_sample at {rate:,.0f} Hz', '', *HEADER]
+            runs: dict[str, list[dict[str, Any]]] = {'node': [], 'echo': []}
+            for k in range(repeats):
+                for target in ('node', 'echo'):
+                    r = run_case(rate, duration, target)
+                    runs[target].append(r)
+                    lines.append(_row(f'{target} run {k + 1}', r))
+            med = {t: float(np.median([r['us_per_msg'] for r in rs])) for t, rs in runs.items()}
+            p99 = {t: float(np.median([r['p99_ms'] for r in rs])) for t, rs in runs.items()}
+            lines += ['', f'Medians: node {med["node"]:.0f} µs/msg, echo {med["echo"]:.0f} µs/msg '
+                          f'(ratio {med["node"] / max(med["echo"], 1e-9):.2f}); latency p99 node '
+                          f'{p99["node"]:.2f} ms, echo {p99["echo"]:.2f} ms; drops node '
+                          f'{[r["drops"] for r in runs["node"]]}, echo {[r["drops"] for r in runs["echo"]]}.', '']
+    if 'on_change' in cases:
+        lines += ['### on_change at 7,000 Hz', '', *HEADER]
+        for k in range(repeats):
+            lines.append(_row(f'node run {k + 1}', run_case(7000.0, duration, 'node', 'on_change')))
+        lines.append('')
+    if 'params' in cases:
+        lines += ['### 1 kHz with 10 parameter sets a second', '', *HEADER]
+        for k in range(repeats):
+            r = run_case(1000.0, duration, 'node', params_rate=10.0)
+            good, checked = _consistency(r)
+            lines.append(_row(f'node run {k + 1}', r))
+            lines.append(f'|  | {r.get("param_sets", 0)} sets; results matching one configuration: '
+                         f'{good:,} of {checked:,} |||||||||||')
+        lines.append('')
+    if 'first' in cases:
+        lines += first_sample() + ['']
+    if 'rss' in cases:
+        r = run_case(1000.0, long, 'node', rss_every=10.0)
+        rss = r['rss']
+        lines += [f'### RSS over {long:g} s at 1 kHz', '',
+                  f'Node RSS sampled every 10 s: start {rss[0]:.1f} MiB, end {rss[-1]:.1f} MiB, max '
+                  f'{max(rss):.1f} MiB, growth from the first minute to the end '
+                  f'{rss[-1] - rss[min(6, len(rss) - 1)]:+.1f} MiB; drops {r["drops"]:,} of {r["sent"]:,}.', '']
     return lines
 
 
@@ -162,11 +404,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rates', type=float, nargs='+', default=[1000.0, 7000.0])
     parser.add_argument('--duration', type=float, default=30.0)
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
+    parser.add_argument('--cases', nargs='+', default=['rate', 'on_change', 'params', 'first', 'rss'])
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
+    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
+    parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
         return receive(args.receive, idle=3.0)
-    print('\n'.join(section_node(args.duration, tuple(args.rates))))
+    if args.echo:
+        return echo()
+    if args.set_params:
+        return set_params(*args.set_params)
+    print('\n'.join(section_node(args.duration, tuple(args.rates), args.repeats, tuple(args.cases), args.long)))
     return 0
 
 

@@ -67,41 +67,36 @@ class SeparatingAxisKernel:
                     self.piece_target[j, t] = 1.0
         self._eps: tuple[float, ...] | None = None
         self._slack = np.zeros(len(self.axes))
-        # One sample at a time: each piece's axes as a run of indices, and integer targets.
-        by_piece = [np.flatnonzero(self.member[:, j]) for j in range(len(pieces))]
-        self._bounded = np.array([len(b) > 0 for b in by_piece], dtype=bool)   # no axes: all of wrench space
-        kept = [b for b in by_piece if len(b)]
-        self._axis_index = np.concatenate(kept).astype(np.intp) if kept else np.zeros(0, np.intp)
-        self._piece_starts = np.cumsum([0] + [len(b) for b in kept[:-1]]).astype(np.intp)
-        self._piece_target_bool = self.piece_target > 0
-        self._all_bounded = bool(self._bounded.all()) and len(self._axis_index) > 0
+        # One sample at a time: bool matrices (a product of bools is an OR of ANDs).
+        self._member_bool = self.member > 0                     # (axes, pieces)
+        self._piece_target_bool = self.piece_target > 0         # (pieces, targets)
         self._everything = np.ones(len(targets), dtype=bool)
         self._everything.flags.writeable = False
         self._one_eps: list[float] | None = None
-        self._neg_slack = np.zeros(len(self.axes))
+        self._augmented = np.zeros((len(self.axes), 4))        # [axes | |axes|.e]
 
     def evaluate_one(self, g: FloatArray, eps: FloatArray) -> BoolArray:
-        """Compatibility of each target for one finite sample ``g`` (3,), shape ``(targets,)``.
+        """Compatibility of each target for one finite sample ``g`` (3,), shape ``(targets,)``."""
+        x, y, z = g.tolist()
+        return self.evaluate_xyz(x, y, z, eps)
 
-        The same test as :meth:`evaluate`, arranged for a single sample: one
-        product with the axes, then each piece's axes reduced in one call.
+    def evaluate_xyz(self, x: float, y: float, z: float, eps: FloatArray) -> BoolArray:
+        """:meth:`evaluate_one` of the sample ``(x, y, z)`` given as floats.
+
+        The same test as :meth:`evaluate`, in as few numpy calls as possible
+        (each costs more than its arithmetic): an axis separates when
+        ``a.g + |a|.e < 0``; a piece is missed when one of its axes separates;
+        a target is compatible when a piece below it is not missed.  A piece
+        with no axes (all of wrench space) is never missed.
         """
         e = eps.tolist()
         if e != self._one_eps:
-            self._neg_slack = -(np.abs(self.axes) @ np.asarray(eps, dtype=np.float64))
+            self._augmented = np.c_[self.axes, np.abs(self.axes) @ np.asarray(eps, dtype=np.float64)]
             self._one_eps = e
-        x, y, z = g.tolist()
         if abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]:
             return self._everything   # the box holds the zero wrench: every situation
-        if self._all_bounded:   # a piece meets the box iff no axis separates: all a.g + |a|.e >= 0
-            meets = np.logical_and.reduceat(
-                np.greater_equal(self.axes @ g, self._neg_slack)[self._axis_index], self._piece_starts)
-            return np.asarray(meets @ self._piece_target_bool)
-        meets = ~self._bounded
-        if len(self._axis_index):
-            holds = np.greater_equal(self.axes @ g, self._neg_slack)
-            meets[self._bounded] = np.logical_and.reduceat(holds[self._axis_index], self._piece_starts)
-        return np.asarray(meets @ self._piece_target_bool)
+        missed = np.less(self._augmented @ np.array((x, y, z, 1.0)), 0.0) @ self._member_bool
+        return np.asarray(np.logical_not(missed) @ self._piece_target_bool)
 
     def evaluate(self, centres: FloatArray, eps: FloatArray) -> BoolArray:
         """Compatibility of each target, shape ``(N, targets)``."""

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, NamedTuple, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,8 @@ from .sensor import PLANES, SensorModel
 
 IntArray = NDArray[np.int8]
 
+#: Distinct compatible sets whose minimal set the single-sample path keeps (the set of results is small).
+MINIMAL_CACHE = 4096
 #: What became of a sample (``Classified.status``).
 OK, NON_FINITE, FRAME_MISMATCH = 0, 1, 2
 STATUS_NAMES = ('ok', 'non_finite', 'frame_mismatch')
@@ -132,9 +134,11 @@ class Estimator:
         self._bias_torque = np.array(config.bias_torque)
         self._subsets = config.task.proper_subsets.astype(np.float32)
         self._subsets_t = np.ascontiguousarray(config.task.proper_subsets.T)   # bool: for sample()
-        self._bias_list = (list(config.bias_force), list(config.bias_torque))
-        self._axes_list = (a, b, n)
+        self._bias_six = (*config.bias_force, *config.bias_torque)
+        self._pick = (a, b, 3 + n, self._sign)           # which raw components form (x, y, z), and the sign
+        self._to_task_flat = tuple(self._to_task_t.ravel().tolist())
         self._eps_list = self.eps.tolist()
+        self._minimal_of: dict[bytes, BoolArray] = {}    # minimal is a function of the compatible set
 
     def accepts_frame(self, frame_id: str) -> bool:
         """Whether a sample in ``frame_id`` is to be classified."""
@@ -207,30 +211,31 @@ class Estimator:
         """
         if self.config.frame_id and frame_id != self.config.frame_id:
             return Sample(FRAME_MISMATCH)
-        bf, bt = self._bias_list
-        raw = [values[0] - bf[0], values[1] - bf[1], values[2] - bf[2],
-               values[3] - bt[0], values[4] - bt[1], values[5] - bt[2]]
-        s = self._sign
-        a, b, n = self._axes_list
-        x, y, z = s * raw[a], s * raw[b], s * raw[3 + n]
-        if not (all(math.isfinite(v) for v in values) and math.isfinite(x) and math.isfinite(y)
-                and math.isfinite(z)):
+        if not math.isfinite(values[0] + values[1] + values[2] + values[3] + values[4] + values[5]):
+            if not all(math.isfinite(v) for v in values):   # (a finite sum can overflow: then look closer)
+                return Sample(NON_FINITE)
+        a, b, n, sign = self._pick
+        bias = self._bias_six
+        x = sign * (values[a] - bias[a])
+        y = sign * (values[b] - bias[b])
+        z = sign * (values[n] - bias[n])
+        t00, t01, t02, t10, t11, t12, t20, t21, t22 = self._to_task_flat
+        wrench = (x * t00 + y * t10 + z * t20, x * t01 + y * t11 + z * t21, x * t02 + y * t12 + z * t22)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):   # overflow in the plane
             return Sample(NON_FINITE)
-        planar = np.array((x, y, z))
         e = self._eps_list
         uninformative = abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]
-        compatible = self.view.flags_one(planar, self.eps)
-        minimal = compatible & ~(compatible @ self._subsets_t)
-        w = self._to_task_t
-        wrench = (x * w[0, 0] + y * w[1, 0] + z * w[2, 0], x * w[0, 1] + y * w[1, 1] + z * w[2, 1],
-                  x * w[0, 2] + y * w[1, 2] + z * w[2, 2])
-        if not all(math.isfinite(v) for v in wrench):
-            return Sample(NON_FINITE)
-        return Sample(OK, wrench, compatible, minimal, uninformative)
+        compatible = self.view.flags_xyz(x, y, z, self.eps)
+        key = compatible.tobytes()
+        minimal = self._minimal_of.get(key)
+        if minimal is None:
+            minimal = compatible & ~(compatible @ self._subsets_t)
+            if len(self._minimal_of) < MINIMAL_CACHE:
+                self._minimal_of[key] = minimal
+        return Sample(OK, wrench, compatible, minimal, uninformative, key)
 
 
-@dataclass(frozen=True)
-class Sample:
+class Sample(NamedTuple):
     """The result of :meth:`Estimator.sample` (fields other than ``status`` are set when OK)."""
 
     status: int
@@ -238,6 +243,7 @@ class Sample:
     compatible: BoolArray | None = None
     minimal: BoolArray | None = None
     uninformative: bool = False
+    key: bytes = b''                           #: ``compatible.tobytes()``: the set, as a dict key
 
 
 def checked_epsilon(values: Sequence[float], what: str = 'epsilon') -> FloatArray:

@@ -67,10 +67,9 @@ class OutputPolicy:
         if self.mode == EVERY_SAMPLE:
             return [Emission(int(i), 1) for i in rows], -1
         out: list[Emission] = []
-        packed = np.packbits(compatible, axis=1) if len(rows) else compatible
         last_row = -1   # the latest unpublished row of this batch, if the run has one here
         for i in rows:
-            for emission in self.step(packed[i].tobytes(), now):
+            for emission in self.step(compatible[i].tobytes(), now):
                 out.append(Emission(int(i), emission.samples) if emission.row == 0 else
                            Emission(last_row, emission.samples))
             last_row = int(i) if self._pending else -1

@@ -22,7 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..geometry.cones import FloatArray
+from ..geometry.cones import BoolArray, FloatArray
 
 #: Encapsulation kinds: (byte order, largest alignment).
 _ENCAPSULATIONS = {b'\x00\x01': ('<', 8), b'\x00\x00': ('>', 8), b'\x00\x07': ('<', 4), b'\x00\x06': ('>', 4)}
@@ -57,8 +57,37 @@ _STRUCTS: dict[str, tuple[struct.Struct, struct.Struct, struct.Struct]] = {
     for order in '<>'}
 
 
+_LE_HEAD = struct.Struct('<4xiII')
+_LE_SIX = struct.Struct('<6d')
+_FRAMES: dict[bytes, str] = {}   #: decoded frame names (a few short ones; bounded)
+
+
 def decode_wrench(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
     """(sec, nanosec, frame_id, (fx, fy, fz, tx, ty, tz)) of one serialized WrenchStamped."""
+    if data[:4] == HEADER_LE and len(data) >= 16:   # the usual case, in few steps
+        sec, nanosec, length = _LE_HEAD.unpack_from(data)
+        end = 16 + length
+        start = 4 + ((12 + length + 7) & ~7)
+        if 0 < length <= MAX_STRING and start + 48 <= len(data) and data[end - 1] == 0:
+            raw = data[16:end - 1]
+            frame = _FRAMES.get(raw)
+            if frame is None:
+                frame = _decode_frame(raw)
+                if len(_FRAMES) < 64 and len(raw) <= 256:
+                    _FRAMES[raw] = frame
+            return sec, nanosec, frame, _LE_SIX.unpack_from(data, start)
+    return _decode_checked(data)
+
+
+def _decode_frame(raw: bytes) -> str:
+    try:
+        return raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise CdrError(f'frame_id is not UTF-8: {exc}') from None
+
+
+def _decode_checked(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
+    """:func:`decode_wrench` for any encapsulation, with a reason for every failure."""
     if len(data) < 4:
         raise CdrError(f'{len(data)} bytes: too short for a CDR encapsulation header')
     kind = _ENCAPSULATIONS.get(bytes(data[:2]))
@@ -119,10 +148,15 @@ def _string(text: str) -> bytes:
 class SituationsEncoder:
     """Serialises ``ContactSituations`` for one task, little-endian XCDR1."""
 
+    #: Bound on the bytes held by the cache of encoded middles.
+    CACHE_BYTES = 1 << 20
+
     def __init__(self, task: str, names: Sequence[str]) -> None:
         self._task = _string(task)
         self._names = [_string(n) for n in names]
         self._frames: dict[str, bytes] = {}
+        self._middles: dict[tuple[str, bytes, bool], bytes] = {}
+        self._cached_bytes = 0
 
     def _frame(self, frame_id: str) -> bytes:
         cached = self._frames.get(frame_id)
@@ -137,6 +171,27 @@ class SituationsEncoder:
         """The serialized message; ``compatible`` and ``minimal`` are situation indices."""
         return self.encode_prefix(sec, nanosec, frame_id, compatible, minimal, uninformative, wrench) + \
             with_samples(samples)
+
+    def encode_flags(self, sec: int, nanosec: int, frame_id: str, compatible: BoolArray, minimal: BoolArray,
+                     uninformative: bool, wrench: Sequence[float]) -> bytes:
+        """:meth:`encode_prefix` from flag rows; ``minimal`` must be the task's minimal set of ``compatible``.
+
+        The part between the stamp and the wrench depends only on the frame and
+        the sets, so it is cached (bounded in bytes; long frames are not kept).
+        """
+        key = (frame_id, compatible.tobytes(), uninformative)
+        middle = self._middles.get(key)
+        if middle is None:
+            full = self.encode_prefix(0, 0, frame_id, np.flatnonzero(compatible).tolist(),
+                                      np.flatnonzero(minimal).tolist(), uninformative, (0.0, 0.0, 0.0))
+            middle = full[12:-24]
+            if len(frame_id) <= 256:
+                if self._cached_bytes + len(middle) > self.CACHE_BYTES:
+                    self._middles.clear()
+                    self._cached_bytes = 0
+                self._middles[key] = middle
+                self._cached_bytes += len(middle) + len(key[1]) + len(frame_id)
+        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), middle, _WRENCH.pack(*wrench)))
 
     def encode_prefix(self, sec: int, nanosec: int, frame_id: str, compatible: Sequence[int],
                       minimal: Sequence[int], uninformative: bool, wrench: Sequence[float]) -> bytes:
@@ -169,6 +224,8 @@ class SituationsEncoder:
 
 
 _UINT32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+_WRENCH = struct.Struct('<3d')
 
 
 def with_samples(samples: int) -> bytes:

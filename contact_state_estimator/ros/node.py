@@ -276,11 +276,11 @@ class ContactStateEstimatorNode(Node):
             self._report_sample(s.status, frame, snapshot.estimator)
         if compatible is None or s.minimal is None:
             return
-        emissions = snapshot.policy.step(np.packbits(compatible).tobytes(), time.monotonic())   # as choose()
+        emissions = snapshot.policy.step(s.key, time.monotonic())   # compatible.tobytes(): choose()'s key
         if not emissions and not snapshot.policy.pending:
             return
-        prefix = snapshot.encoder.encode_prefix(sec, nanosec, frame, np.flatnonzero(compatible).tolist(),
-                                                np.flatnonzero(s.minimal).tolist(), s.uninformative, s.wrench)
+        prefix = snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, s.minimal, s.uninformative,
+                                               s.wrench)
         for emission in emissions:
             head = prefix if emission.row == 0 else snapshot.held
             self._output.publish(head + with_samples(emission.samples))
@@ -302,19 +302,18 @@ class ContactStateEstimatorNode(Node):
             self._report_skips(batch, frames, estimator)
         ok = batch.status == 0
         emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic())
-        encode, publish = snapshot.encoder.encode_prefix, self._output.publish
+        encode, publish = snapshot.encoder.encode_flags, self._output.publish
+        wrenches = batch.wrench.tolist()
         for emission in emissions:
             i = emission.row
             prefix = snapshot.held if i < 0 else encode(
-                sec[i], nanosec[i], frames[i], np.flatnonzero(batch.compatible[i]).tolist(),
-                np.flatnonzero(batch.minimal[i]).tolist(), bool(batch.uninformative[i]), batch.wrench[i])
+                sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
+                bool(batch.uninformative[i]), wrenches[i])
             publish(prefix + with_samples(emission.samples))
         self.stats.published += len(emissions)
         if hold >= 0:
-            snapshot.held = encode(sec[hold], nanosec[hold], frames[hold],
-                                   np.flatnonzero(batch.compatible[hold]).tolist(),
-                                   np.flatnonzero(batch.minimal[hold]).tolist(),
-                                   bool(batch.uninformative[hold]), batch.wrench[hold])
+            snapshot.held = encode(sec[hold], nanosec[hold], frames[hold], batch.compatible[hold],
+                                   batch.minimal[hold], bool(batch.uninformative[hold]), wrenches[hold])
 
     def _report_sample(self, status: int, frame: str, estimator: Estimator) -> None:
         if status == NON_FINITE:

@@ -148,9 +148,14 @@ class Task:
 
     def flags_one(self, g: FloatArray, eps: FloatArray) -> BoolArray:
         """``flags`` of one checked sample ``g`` (3,): the fast path of the default engine."""
+        x, y, z = g.tolist()
+        return self.flags_xyz(x, y, z, eps)
+
+    def flags_xyz(self, x: float, y: float, z: float, eps: FloatArray) -> BoolArray:
+        """``flags_one`` of a finite sample given as three floats (the node's per-message path)."""
         kernel = self._kernel(None)
         assert isinstance(kernel, SeparatingAxisKernel)
-        return kernel.evaluate_one(g, eps)
+        return kernel.evaluate_xyz(x, y, z, eps)
 
     def flags(self, rows: FloatArray, eps: FloatArray) -> BoolArray:
         """``classify_batch`` without input checks, for callers that validated already.

@@ -14,7 +14,7 @@ def test_one_sample_equals_the_batch(opposed):
     for _ in range(30):
         task = random_task(rng, n_contacts=int(rng.integers(2, 5)), opposed=opposed)
         kernel = task._kernel(None)
-        unbounded += int((~kernel._bounded).sum())
+        unbounded += int((~kernel._member_bool.any(axis=0)).sum())
         eps = rng.uniform(0.02, 0.3, 3)
         wrenches = random_wrenches(rng, task, eps, 40)
         batch = task.classify_batch(wrenches, eps)

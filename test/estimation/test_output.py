@@ -65,7 +65,7 @@ def test_batch_choose_equals_stepping(mode):
         for i in range(start, min(start + 7, 200)):
             if not ok[i]:
                 continue
-            for e in b.step(np.packbits(flags[i]).tobytes(), times[min(start + 6, 199)]):
+            for e in b.step(flags[i].tobytes(), times[min(start + 6, 199)]):
                 stepped.append((i if e.row == 0 else held, e.samples))
             held = i if b.pending else held
     assert batched == stepped

@@ -106,3 +106,22 @@ def test_encoded_results_deserialise_to_the_same_message(frame):
         expected.wrench = wrench
         assert len(data) == len(serialize_message(expected))   # same layout (padding bytes are unspecified)
         assert deserialize_message(data, ContactSituations) == expected
+
+
+def test_encoding_from_flags_equals_encoding_from_indices_and_the_cache_is_bounded():
+    names = [f's{i}' for i in range(12)]
+    encoder = SituationsEncoder('t', names)
+    rng = np.random.default_rng(5)
+    for k in range(300):
+        compatible = rng.random(12) < 0.4
+        minimal = compatible & (np.cumsum(compatible) <= 2)   # a function of compatible, as the cache needs
+        frame = ['', 'ab', 'sensor'][k % 3] if k < 290 else 'x' * (1000 + k)   # long frames are not cached
+        wrench = rng.normal(0, 1, 3).tolist()
+        for _ in range(2):   # the second call hits the cache
+            got = encoder.encode_flags(k, 2 * k, frame, compatible, minimal, bool(k % 2), wrench)
+            want = encoder.encode_prefix(k, 2 * k, frame, np.flatnonzero(compatible).tolist(),
+                                         np.flatnonzero(minimal).tolist(), bool(k % 2), wrench)
+            assert deserialize_message(got + struct.pack('<I', 1), ContactSituations) == \
+                deserialize_message(want + struct.pack('<I', 1), ContactSituations)
+    assert encoder._cached_bytes <= SituationsEncoder.CACHE_BYTES
+    assert all(len(f) <= 256 for f, _, _ in encoder._middles)
