@@ -209,7 +209,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer calls (a smoke run, not for figures)')
     parser.add_argument('--no-node', action='store_true', help='skip the node benchmark')
-    parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node rate')
+    parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node run')
+    parser.add_argument('--node-repeats', type=int, default=3, help='runs per node case')
+    parser.add_argument('--node-cases', nargs='+',
+                        default=['rate', 'coalesce', 'on_change', 'params', 'first', 'rss'],
+                        help='node cases (see benchmarks/node_bench.py)')
+    parser.add_argument('--long', type=float, default=600.0, help='seconds of the node RSS run')
     parser.add_argument('--output', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     lines = ['# contact_state_estimator benchmark', '', *machine(), '']
@@ -218,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:
         from node_bench import section_node
-        lines += section_node(args.node_duration) + ['']
+        lines += section_node(args.node_duration, repeats=args.node_repeats, cases=tuple(args.node_cases),
+                              long=args.long) + ['']
     text = '\n'.join(lines)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding='utf-8')

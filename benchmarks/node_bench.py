@@ -83,34 +83,38 @@ def compatible_names(data: bytes) -> bytes:
 
 
 def receive(out: Path, idle: float) -> int:
-    """Receiver process: collect results until ``idle`` s without one; save arrivals and sets."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
+    It drains its subscription raw in the node's own input loop (``WrenchInput`` is generic), so that
+    the receiver keeps up at 7 kHz; an executor callback per message would not.
+    """
+    import rclpy
+
+    from contact_state_estimator.ros.node import OUTPUT_QOS
+    from contact_state_estimator.ros.wrench_input import WrenchInput
     from contact_state_msgs.msg import ContactSituations
 
     rows: list[tuple[int, int, int]] = []
     sets: list[bytes] = []
     last = [time.monotonic()]
 
-    def on_result(data: bytes) -> None:
+    def on_batch(batch: list[bytes]) -> None:
         now = time.time_ns()
-        sec, nanosec = struct.unpack_from('<iI', data, 4)
-        samples = struct.unpack_from('<I', data, len(data) - 4)[0]
-        rows.append((sec * 10**9 + nanosec, now, samples))
-        sets.append(compatible_names(data))
+        for data in batch:
+            sec, nanosec = struct.unpack_from('<iI', data, 4)
+            samples = struct.unpack_from('<I', data, len(data) - 4)[0]
+            rows.append((sec * 10**9 + nanosec, now, samples))
+            sets.append(compatible_names(data))
         last[0] = time.monotonic()
 
     rclpy.init()
     node = rclpy.create_node('node_bench_receiver')
-    node.create_subscription(ContactSituations, 'contact_situations', on_result,
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    results = WrenchInput(node, ContactSituations, 'contact_situations', OUTPUT_QOS, on_batch, print)
+    results.start()
     start = time.monotonic()
     while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
-        executor.spin_once(timeout_sec=0.05)
+        time.sleep(0.05)
+    results.stop()
     np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
     Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
     cpu = _self_cpu()
@@ -176,16 +180,23 @@ def set_params(duration: float, rate: float) -> int:
     return 0
 
 
-def _wrenches(n: int, seed: int = 0) -> np.ndarray:
-    """Model-like pushes into the corner: mostly a few repeating sets, as a real contact gives."""
+def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
+    """Pushes into the corner.  Default: a new random push every sample (the set changes often).
+    ``steady``: four pushes held for 700 samples each (100 ms at 7 kHz), with noise inside epsilon,
+    as a held contact gives: the set rarely changes."""
     rng = np.random.default_rng(seed)
+    if steady:
+        pushes = np.array([[0.0, 4.0, 0.16], [0.0, 4.0, -0.16], [1.5, 4.0, 0.0], [-2.0, 3.0, 0.1]])
+        rows = pushes[(np.arange(n) // 700) % 4] + rng.uniform(-0.5, 0.5, (n, 3)) * [0.0625, 0.0625, 0.000665]
+        return rows
     rows = rng.normal(0, 0.5, (n, 3)) + [0.0, 4.0, 0.0]
     rows[:, 2] = 0.04 * rows[:, 1] + rng.normal(0, 0.004, n)
     return rows
 
 
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
-             params_rate: float = 0.0, rss_every: float = 0.0) -> dict[str, Any]:
+             params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
+             coalesce: float = 0.0) -> dict[str, Any]:
     """One run; ``target`` is 'node' or 'echo'."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
@@ -199,7 +210,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     if target == 'node':
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
-                   str(PARAMS), '-p', f'output.mode:={mode}', '--log-level', 'warn']
+                   str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
+                   '--log-level', 'warn']
     else:
         command = [sys.executable, __file__, '--echo']
     node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -225,7 +237,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             time.sleep(1.0)
         cpu0, rss0 = _proc_stats(node_proc.pid)
         self0, wall0 = _self_cpu(), time.monotonic()
-        rows = _wrenches(1000)
+        rows = _wrenches(2800 if steady else 1000, steady=steady)
         sent = 0
         sent_stamps: list[int] = []
         start = time.perf_counter()
@@ -235,7 +247,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             # Catch-up pacing: publish whatever is due, then sleep 0.2 ms (no busy wait).
             due = min(total, int((time.perf_counter() - start) * rate) + 1)
             while sent < due:
-                f = rows[sent % 1000]
+                f = rows[sent % len(rows)]
                 now = time.time_ns()
                 pub.publish(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block', now // 10**9, now % 10**9))
                 sent_stamps.append(now)
@@ -352,7 +364,7 @@ HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | dro
 
 
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
-                 cases: tuple[str, ...] = ('rate', 'on_change', 'params', 'first', 'rss'),
+                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'first', 'rss'),
                  long: float = 600.0) -> list[str]:
     """Markdown for the node's cases."""
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
@@ -361,11 +373,13 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
              'stamp set at publish (one clock). "inputs accounted" sums the results\' `samples`.', '']
     if 'rate' in cases:
         for rate in rates:
-            lines += [f'### every_sample at {rate:,.0f} Hz', '', *HEADER]
+            lines += [f'### every_sample at {rate:,.0f} Hz ({2 * duration if rate <= 1000 else duration:g} s a run)',
+                      '', *HEADER]
             runs: dict[str, list[dict[str, Any]]] = {'node': [], 'echo': []}
+            seconds = 2 * duration if rate <= 1000 else duration   # 1 kHz: 60 s by default, 7 kHz: 30 s
             for k in range(repeats):
                 for target in ('node', 'echo'):
-                    r = run_case(rate, duration, target)
+                    r = run_case(rate, seconds, target)
                     runs[target].append(r)
                     lines.append(_row(f'{target} run {k + 1}', r))
             med = {t: float(np.median([r['us_per_msg'] for r in rs])) for t, rs in runs.items()}
@@ -374,10 +388,18 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
                           f'(ratio {med["node"] / max(med["echo"], 1e-9):.2f}); latency p99 node '
                           f'{p99["node"]:.2f} ms, echo {p99["echo"]:.2f} ms; drops node '
                           f'{[r["drops"] for r in runs["node"]]}, echo {[r["drops"] for r in runs["echo"]]}.', '']
-    if 'on_change' in cases:
-        lines += ['### on_change at 7,000 Hz', '', *HEADER]
+    if 'coalesce' in cases:
+        lines += ['### every_sample at 7,000 Hz with input.coalesce 1 ms', '', *HEADER]
         for k in range(repeats):
-            lines.append(_row(f'node run {k + 1}', run_case(7000.0, duration, 'node', 'on_change')))
+            lines.append(_row(f'node run {k + 1}', run_case(7000.0, duration, 'node', coalesce=0.001)))
+        lines.append('')
+    if 'on_change' in cases:
+        lines += ['### on_change at 7,000 Hz (held contacts: four pushes of 100 ms in turn)', '', *HEADER]
+        for k in range(repeats):
+            lines.append(_row(f'node run {k + 1}', run_case(7000.0, duration, 'node', 'on_change', steady=True)))
+            lines.append(_row(f'node, input.coalesce 1 ms, run {k + 1}',
+                              run_case(7000.0, duration, 'node', 'on_change', steady=True, coalesce=0.001)))
+            lines.append(_row(f'node every_sample run {k + 1}', run_case(7000.0, duration, 'node', steady=True)))
         lines.append('')
     if 'params' in cases:
         lines += ['### 1 kHz with 10 parameter sets a second', '', *HEADER]
@@ -406,7 +428,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, default=30.0)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
-    parser.add_argument('--cases', nargs='+', default=['rate', 'on_change', 'params', 'first', 'rss'])
+    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'first', 'rss'])
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal

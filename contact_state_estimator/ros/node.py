@@ -96,8 +96,18 @@ class _Snapshot:
 
     @classmethod
     def of(cls, config: EstimatorConfig) -> _Snapshot:
+        """Build everything, and run one made-up sample through it, so that the first real one finds
+        the per-epsilon matrices, the first cache entries and numpy's first-call set-up done."""
         estimator = Estimator(config)
-        return cls(estimator, SituationsEncoder(config.task.name, estimator.names),
+        encoder = SituationsEncoder(config.task.name, estimator.names)
+        warm = SituationsEncoder('warm-up', ['x']).encode_prefix(0, 0, config.frame_id, [0], [0], False,
+                                                                 (0.0, 0.0, 0.0))   # any valid CDR header
+        for values in ([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3:
+            decode_wrench(warm + b'\x00' * 48)
+            s = estimator.sample(values, config.frame_id)
+            if s.compatible is not None and s.minimal is not None:
+                encoder.encode_flags(0, 0, config.frame_id, s.compatible, s.minimal, s.uninformative, s.wrench)
+        return cls(estimator, encoder,
                    OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                 float(config.values.get('output.max_period', DEFAULTS['output.max_period']))))
 
@@ -134,6 +144,7 @@ class ContactStateEstimatorNode(Node):
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
         self.get_logger().info(self._describe('started with'))
+        self._input.coalesce = float(values['input.coalesce'])
         self._input.start()   # last: nothing may answer before the node is whole
 
     @property
@@ -189,6 +200,7 @@ class ContactStateEstimatorNode(Node):
             return
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
+        self._input.coalesce = float(pending.values['input.coalesce'])
         if task_changed:
             self._publish_task()
         self.get_logger().info(self._describe('now using'))

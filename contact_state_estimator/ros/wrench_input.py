@@ -48,6 +48,7 @@ class WrenchInput:
         self._on_error = on_error
         self._on_idle = on_idle
         self._stop = threading.Event()
+        self.coalesce = 0.0   #: seconds to wait after a wake-up before draining (batches at high rates)
         self._thread = threading.Thread(target=self._run, name=f'wrench input {self.topic}', daemon=True)
         self.wakeups = 0
 
@@ -79,6 +80,8 @@ class WrenchInput:
                     wait_set.clear_entities()
                     wait_set.add_subscription(self._sub)
                 wait_set.wait(WAIT_NS)
+                if self.coalesce > 0:
+                    self._stop.wait(self.coalesce)   # let more arrive: one wake-up, one batch
                 batch = self._take()
                 if batch:
                     self.wakeups += 1
