@@ -97,7 +97,8 @@ class _Snapshot:
     @classmethod
     def of(cls, config: EstimatorConfig) -> _Snapshot:
         """Build everything, and run one made-up sample through it, so that the first real one finds
-        the per-epsilon matrices, the first cache entries and numpy's first-call set-up done."""
+        the per-epsilon matrices, the first cache entries and numpy's first-call set-up done.
+        """
         estimator = Estimator(config)
         encoder = SituationsEncoder(config.task.name, estimator.names)
         warm = SituationsEncoder('warm-up', ['x']).encode_prefix(0, 0, config.frame_id, [0], [0], False,
