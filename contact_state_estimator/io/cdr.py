@@ -140,6 +140,14 @@ def decode_wrenches(messages: Sequence[bytes]) -> Wrenches:
     return Wrenches(sec, nanosec, frames, array[:, :3], array[:, 3:], bad)
 
 
+def encode_wrench(sec: int, nanosec: int, frame_id: str, values: Sequence[float]) -> bytes:
+    """A serialized WrenchStamped (little-endian XCDR1), ``values`` = (fx, fy, fz, tx, ty, tz)."""
+    frame = _string(frame_id)
+    position = 8 + len(frame)
+    return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame, b'\x00' * _pad(position, 8),
+                     _LE_SIX.pack(*values)))
+
+
 def _string(text: str) -> bytes:
     raw = text.encode('utf-8')
     return struct.pack('<I', len(raw) + 1) + raw + b'\x00'

@@ -44,7 +44,7 @@ from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, validate_value
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
-from ..io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches, with_samples
+from ..io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches, encode_wrench, with_samples
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
 
@@ -96,18 +96,18 @@ class _Snapshot:
 
     @classmethod
     def of(cls, config: EstimatorConfig) -> _Snapshot:
-        """Build everything, and run one made-up sample through it, so that the first real one finds
-        the per-epsilon matrices, the first cache entries and numpy's first-call set-up done.
+        """Build everything, and run made-up samples through it.
+
+        The first real sample then finds the per-epsilon matrices, the first
+        cache entries and numpy's first-call set-up done.
         """
         estimator = Estimator(config)
         encoder = SituationsEncoder(config.task.name, estimator.names)
-        warm = SituationsEncoder('warm-up', ['x']).encode_prefix(0, 0, config.frame_id, [0], [0], False,
-                                                                 (0.0, 0.0, 0.0))   # any valid CDR header
         for values in ([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3:
-            decode_wrench(warm + b'\x00' * 48)
-            s = estimator.sample(values, config.frame_id)
+            _, _, frame, six = decode_wrench(encode_wrench(0, 0, config.frame_id, values))
+            s = estimator.sample(six, frame)
             if s.compatible is not None and s.minimal is not None:
-                encoder.encode_flags(0, 0, config.frame_id, s.compatible, s.minimal, s.uninformative, s.wrench)
+                encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
         return cls(estimator, encoder,
                    OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                 float(config.values.get('output.max_period', DEFAULTS['output.max_period']))))

@@ -125,3 +125,14 @@ def test_encoding_from_flags_equals_encoding_from_indices_and_the_cache_is_bound
                 deserialize_message(want + struct.pack('<I', 1), ContactSituations)
     assert encoder._cached_bytes <= SituationsEncoder.CACHE_BYTES
     assert all(len(f) <= 256 for f, _, _ in encoder._middles)
+
+
+@pytest.mark.parametrize('frame', FRAMES)
+def test_encode_wrench_equals_rclpy(frame):
+    values = (1.5, -2.0, 3.25, 0.125, -0.5, 7.0)
+    data = serialize_message(wrench_msg(values[:3], values[3:], frame, -3, 9))
+    from contact_state_estimator.io.cdr import encode_wrench
+    mine = encode_wrench(-3, 9, frame, values)
+    assert len(mine) == len(data) and decode_wrench(mine) == decode_wrench(data)
+    assert deserialize_message(mine, type(wrench_msg([0, 0, 0], [0, 0, 0]))) == \
+        wrench_msg(values[:3], values[3:], frame, -3, 9)
