@@ -13,9 +13,14 @@
 #  ####|           |         step:  its vertical face is edge 1, its top face edge 2,
 #  ####+-----------+ v2             and its top vertex T = (-0.04, -0.01) is vertex 2
 #  ####v1 ~~~~~~~~~~~~~~~~   floor: its top face (y = -0.03) is edge 2
+#
+# Every situation below can happen: one pose within the bounds makes all its
+# contacts hold at once without the parts overlapping (the loader checks it,
+# and `contact_state_situations` lists the same 16 from the parts alone).  v1
+# cannot reach the step's top face: that needs 7x these bounds.
 task: block_in_corner
 frame_id: block
-description: block pushed into a floor-step corner, 5 basic contacts, 19 situations
+description: block pushed into a floor-step corner, 4 basic contacts, 16 situations
 moving:
   polygon: [[-0.04, -0.03], [0.04, -0.03], [0.04, 0.03], [-0.04, 0.03]]
 static:
@@ -32,24 +37,20 @@ basic_contacts:
   v2_floor: {vertex: [moving, 1], edge: [floor, 2]}    # block vertex v2 on the floor
   v1_wall: {vertex: [moving, 0], edge: [step, 1]}      # v1 against the step's vertical face
   t_left: {vertex: [step, 2], edge: [moving, 3]}       # step top vertex T on the block's left edge
-  v1_step: {vertex: [moving, 0], edge: [step, 2]}      # v1 on the step's top face
 situations:
   free: []
   v1_on_floor: [v1_floor]
   v2_on_floor: [v2_floor]
   v1_on_wall: [v1_wall]
   left_edge_on_step_top: [t_left]
-  v1_on_step: [v1_step]
   bottom_on_floor: [v1_floor, v2_floor]
   v1_in_corner: [v1_floor, v1_wall]
   leaning_on_step: [v1_floor, t_left]
   v2_floor_v1_wall: [v2_floor, v1_wall]
   left_edge_on_wall: [v1_wall, t_left]
-  bridging_step: [v2_floor, v1_step]
-  v1_on_step_corner: [v1_wall, v1_step]
+  tipped_on_v2_and_step: [v2_floor, t_left]
   bottom_flat_v1_wall: [v1_floor, v2_floor, v1_wall]
   bottom_flat_step_top: [v1_floor, v2_floor, t_left]
   corner_left_flush: [v1_floor, v1_wall, t_left]
   v2_floor_left_flush: [v2_floor, v1_wall, t_left]
-  bridging_step_corner: [v2_floor, v1_wall, v1_step]
   seated: [v1_floor, v2_floor, v1_wall, t_left]

@@ -6,53 +6,231 @@ basic_contacts:
   v1_floor:
     region:
     - [-0.04, -0.03]
-    normal: 1.5707963267948966
+    normal: 1.560797576796459
     friction: 0.25
-    normal_uncertainty: 0.02
+    normal_uncertainty: 0.010001251001562524
   v2_floor:
     region:
     - [0.04, -0.03]
-    normal: 1.5707963267948966
+    normal: 1.580795076793334
     friction: 0.25
-    normal_uncertainty: 0.02
+    normal_uncertainty: 0.010001251001562506
   v1_wall:
     region:
     - [-0.04, -0.03]
-    normal: 0.0
+    normal: 0.009994444519887886
     friction: 0.25
-    normal_uncertainty: 0.02
+    normal_uncertainty: 0.010005556480112114
   t_left:
     region:
-    - [-0.04, -0.007198053398932454]
-    - [-0.04, -0.0127979467343991]
+    - [-0.04, -0.009995697325138699]
+    - [-0.04, -0.012000644459740244]
     normal: 0.0
     friction: 0.25
     normal_uncertainty: 0.0
-  v1_step:
-    region:
-    - [-0.04, -0.03]
-    normal: 1.5707963267948966
-    friction: 0.25
-    normal_uncertainty: 0.02
 situations:
   free: []
   v1_on_floor: [v1_floor]
   v2_on_floor: [v2_floor]
   v1_on_wall: [v1_wall]
   left_edge_on_step_top: [t_left]
-  v1_on_step: [v1_step]
   bottom_on_floor: [v1_floor, v2_floor]
   v1_in_corner: [v1_floor, v1_wall]
   leaning_on_step: [v1_floor, t_left]
   v2_floor_v1_wall: [v2_floor, v1_wall]
   left_edge_on_wall: [v1_wall, t_left]
-  bridging_step: [v2_floor, v1_step]
-  v1_on_step_corner: [v1_wall, v1_step]
+  tipped_on_v2_and_step: [v2_floor, t_left]
   bottom_flat_v1_wall: [v1_floor, v2_floor, v1_wall]
   bottom_flat_step_top: [v1_floor, v2_floor, t_left]
   corner_left_flush: [v1_floor, v1_wall, t_left]
   v2_floor_left_flush: [v2_floor, v1_wall, t_left]
-  bridging_step_corner: [v2_floor, v1_wall, v1_step]
   seated: [v1_floor, v2_floor, v1_wall, t_left]
+situation_contacts:
+  bottom_on_floor:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+  v1_in_corner:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.570792576771459
+      friction: 0.25
+      normal_uncertainty: 6.251026562614581e-06
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: -3.7500234376007737e-06
+      friction: 0.25
+      normal_uncertainty: 6.251026562614581e-06
+  leaning_on_step:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5607975767956779
+      friction: 0.25
+      normal_uncertainty: 0.010001251000781248
+    t_left:
+      region:
+      - [-0.04, -0.00999589933322486]
+      - [-0.04, -0.010000099999999998]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  v2_floor_v1_wall:
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.580795076793334
+      friction: 0.25
+      normal_uncertainty: 0.010001251001562498
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.009998749998437502
+      friction: 0.25
+      normal_uncertainty: 0.010001251001562498
+  left_edge_on_wall:
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    t_left:
+      region:
+      - [-0.04, -0.009999800008209048]
+      - [-0.04, -0.012000199999999996]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  tipped_on_v2_and_step:
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5708000770183528
+      friction: 0.25
+      normal_uncertainty: 6.251226581340273e-06
+    t_left:
+      region:
+      - [-0.04, -0.009999699999687493]
+      - [-0.04, -0.010000900035002945]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  bottom_flat_v1_wall:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+  bottom_flat_step_top:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    t_left:
+      region:
+      - [-0.04, -0.009999899999999999]
+      - [-0.04, -0.010000099999999998]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  corner_left_flush:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    t_left:
+      region:
+      - [-0.04, -0.009999899999999999]
+      - [-0.04, -0.010000099999999998]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  v2_floor_left_flush:
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    t_left:
+      region:
+      - [-0.04, -0.009999899999999999]
+      - [-0.04, -0.010000099999999998]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
+  seated:
+    v1_floor:
+      region:
+      - [-0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v2_floor:
+      region:
+      - [0.04, -0.03]
+      normal: 1.5707963267948966
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    v1_wall:
+      region:
+      - [-0.04, -0.03]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 1.0e-09
+    t_left:
+      region:
+      - [-0.04, -0.009999899999999999]
+      - [-0.04, -0.010000099999999998]
+      normal: 0.0
+      friction: 0.25
+      normal_uncertainty: 0.0
 frame_id: block
-description: block pushed into a floor-step corner, 5 basic contacts, 19 situations
+description: block pushed into a floor-step corner, 4 basic contacts, 16 situations

@@ -54,6 +54,11 @@ class BasicContact:
         object.__setattr__(self, 'pieces', tuple(_convex_pieces(self)))
 
     @property
+    def piece_count(self) -> int:
+        """Number of convex pieces of the contact's domain."""
+        return len(self.pieces)
+
+    @property
     def half_width(self) -> float:
         """Half the opening of the force cone: atan(mu) + eps_psi."""
         return math.atan(self.friction) + self.normal_uncertainty

@@ -3,21 +3,28 @@
 Model (see docs/geometric.md):
 
 - The task frame is attached to the moving part (origin O).  ``moving`` is
-  its polygon there; ``static`` parts are given there at the nominal
-  configuration.
-- ``uncertainty``: the static parts' actual pose relative to the moving part
-  is the nominal one rotated about O by ``theta`` in [-phi, phi], then
-  translated by ``delta`` with ``|delta_x|, |delta_y| <= rho``.
-- Vertex-edge (a moving vertex v on a static edge): the contact point is v
-  itself, a point region, wherever the static edge is (these contacts may
-  arise far from the drawn configuration).  The force is along the static
-  edge's outward normal, whose direction in the task frame is known to
-  +-phi; friction widens it further.
-- Edge-vertex (a static vertex s on a moving edge): the contact point is
-  where s actually is, somewhere in ``R(theta) s + delta``, and on the moving
-  edge.  The region is that edge cut by the convex hull of those positions,
-  a segment.  The force is along the moving edge's inward normal, exact in
-  the task frame, widened by friction.
+  its polygon there; ``static`` parts are given there at the drawn
+  configuration, which must be free of overlap.
+- ``uncertainty``: a static part's actual pose relative to the moving part
+  is the drawn one rotated by ``theta`` in [-phi, phi] about ``centre``
+  (default O), then translated by ``delta`` with ``|delta_x|, |delta_y| <=
+  rho``.  Static parts share one pose, unless a part gives an
+  ``uncertainty`` of its own: it then moves on its own.
+- A basic contact is a moving vertex on a static edge (vertex-edge) or a
+  static vertex on a moving edge (edge-vertex).  It must be reachable: some
+  pose within the bounds makes it hold without the parts overlapping.
+- A situation must be feasible: one pose makes all its contacts hold at
+  once, without overlap (:mod:`.feasibility`).  An unreachable contact or an
+  infeasible situation is an error that says what it would need.
+- ``domains: per_situation`` (the default) derives each situation's contacts
+  over the poses at which that whole situation holds without overlap;
+  ``per_contact`` (the paper's way) derives each contact once, over the
+  whole uncertainty, on its own.  For a
+  vertex-edge contact that sets the range of the static edge's normal (the
+  drawn normal turned by the feasible angles), for an edge-vertex contact
+  the stretch of the moving edge that the static vertex can touch.
+- A contact may instead be given explicitly (``region`` and ``normal``, as
+  in the explicit form): it is taken as it is, with no feasibility check.
 
 Polygons may be given in either orientation; edge ``k`` joins vertex ``k``
 to vertex ``k + 1`` (wrapping round).
@@ -25,37 +32,42 @@ to vertex ``k + 1`` (wrapping round).
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from typing import Any
 
 import numpy as np
-from shapely.geometry import LineString, MultiPoint, Point
-from shapely.geometry.base import BaseGeometry
 
 from ..geometry.cones import FloatArray
-from .validation import Where, parse_polygon
+from .feasibility import (
+    EDGE_VERTEX,
+    TOL,
+    VERTEX_EDGE,
+    ContactGeometry,
+    PoseSet,
+    Scene,
+    Solver,
+    Uncertainty,
+    needed,
+)
+from .validation import Where, parse_point, parse_polygon
 
 MOVING = 'moving'
-TOP_KEYS = {'task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction',
+TOP_KEYS = {'task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction', 'domains',
             'basic_contacts', 'situations'}
+STATIC_KEYS = {'polygon', 'uncertainty'}
+UNCERTAINTY_KEYS = {'position', 'orientation', 'centre'}
 CONTACT_KEYS = {'vertex', 'edge', 'friction'}
-
-
-def arc_hull(point: FloatArray, phi: float) -> FloatArray:
-    """Points whose convex hull contains ``R(theta) point`` for all |theta| <= phi (< pi/2)."""
-    if phi == 0 or not np.any(point):
-        return np.array([point])
-    c, s = math.cos(phi), math.sin(phi)
-    rotated = [np.array([c * point[0] - sg * s * point[1], sg * s * point[0] + c * point[1]])
-               for sg in (-1, 1)]
-    return np.array([*rotated, point / c])   # the tangents at the arc's ends meet at point / cos(phi)
-
-
-def reachable(point: FloatArray, rho: float, phi: float) -> BaseGeometry:
-    """Convex set containing every ``R(theta) point + delta`` (rotation about O, then translation)."""
-    corners = np.array([[dx, dy] for dx in (-rho, rho) for dy in (-rho, rho)])
-    pts = (arc_hull(point, phi)[:, None, :] + corners[None, :, :]).reshape(-1, 2)
-    return MultiPoint([tuple(p) for p in pts]).convex_hull
+EXPLICIT_CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
+PER_SITUATION, PER_CONTACT = 'per_situation', 'per_contact'
+#: Largest orientation uncertainty (rad): beyond it an edge's normal sweeps too far for one cone.
+MAX_ORIENTATION = math.pi / 4
+#: Widening of derived angle ranges (rad), so that the refined ends stay sound.
+ANGLE_MARGIN = 1e-9
+SHARED = ''   #: the pose group of the static parts without an uncertainty of their own
+_CACHE: dict[str, dict[str, Any]] = {}    #: derivations by file content (they take up to a second)
+_CACHE_SIZE = 16
 
 
 def orientation_ccw(polygon: FloatArray) -> bool:
@@ -77,36 +89,77 @@ def outward_normal(polygon: FloatArray, edge: int) -> float:
     return normal_angle(math.atan2(ny, nx))
 
 
-def _segment_points(geometry: BaseGeometry) -> list[list[float]]:
-    if geometry.is_empty:
-        return []
-    if isinstance(geometry, Point):
-        return [[geometry.x, geometry.y]]
-    coords = list(geometry.coords) if isinstance(geometry, LineString) else list(geometry.convex_hull.coords)
-    return [[float(x), float(y)] for x, y in dict.fromkeys(coords)][:2]
+def _uncertainty(where: Where, value: Any, path: str) -> Uncertainty:
+    spec = where.mapping(value, path)
+    where.keys(spec, path, UNCERTAINTY_KEYS, set())
+    rho = where.number(spec.get('position', 0.0), f'{path}.position', minimum=0.0, maximum=1e3)
+    phi = where.number(spec.get('orientation', 0.0), f'{path}.orientation', minimum=0.0)
+    if phi >= MAX_ORIENTATION:
+        where.fail(f'{path}.orientation', 'must be < pi/4 rad', phi)
+    centre = parse_point(where, spec['centre'], f'{path}.centre') if 'centre' in spec else [0.0, 0.0]
+    return Uncertainty(rho, phi, (centre[0], centre[1]))
 
 
-def derive_contact(polygons: dict[str, FloatArray], vertex: tuple[str, int], edge: tuple[str, int],
-                   rho: float, phi: float) -> tuple[list[list[float]], float, float]:
-    """(region, normal, normal_uncertainty) of one basic contact; ValueError if it cannot occur."""
+def _contact_geometry(name: str, vertex: tuple[str, int], edge: tuple[str, int],
+                      polygons: dict[str, FloatArray]) -> ContactGeometry:
     v_part, v_index = vertex
     e_part, e_index = edge
     poly = polygons[e_part]
     a, b = poly[e_index], poly[(e_index + 1) % len(poly)]
-    if v_part == MOVING:   # vertex-edge: the point is the vertex, wherever the static edge is
-        v = polygons[MOVING][v_index]
-        return [[float(v[0]), float(v[1])]], outward_normal(poly, e_index), phi
-    s = polygons[v_part][v_index]   # edge-vertex: a static vertex on a moving edge
-    region = LineString([tuple(a), tuple(b)]).intersection(reachable(s, rho, phi))
-    points = _segment_points(region)
-    if not points:
-        raise ValueError('the static vertex cannot reach the moving edge under the given uncertainty')
-    return points, normal_angle(outward_normal(poly, e_index) + math.pi), 0.0
+    if v_part == MOVING:   # a moving vertex on a static edge: pushed along the edge's outward normal
+        return ContactGeometry(name, VERTEX_EDGE, e_part, polygons[MOVING][v_index], a, b,
+                               outward_normal(poly, e_index))
+    return ContactGeometry(name, EDGE_VERTEX, v_part, polygons[v_part][v_index], a, b,
+                           normal_angle(outward_normal(poly, e_index) + math.pi))
+
+
+def restricted(contact: ContactGeometry, poses: PoseSet, friction: float) -> dict[str, Any]:
+    """The explicit contact of ``contact`` over ``poses`` (its region and its force directions)."""
+    if contact.kind == VERTEX_EDGE:
+        lo, hi = poses.theta_range()
+        return {'region': [[float(contact.point[0]), float(contact.point[1])]],
+                'normal': normal_angle(contact.edge_normal + 0.5 * (lo + hi)), 'friction': friction,
+                'normal_uncertainty': 0.5 * (hi - lo) + ANGLE_MARGIN}
+    t_lo, t_hi = poses.param_range(contact.name)
+    length = float(np.linalg.norm(contact.b - contact.a))
+    margin = TOL / length if length else 0.0
+    t_lo, t_hi = max(0.0, t_lo - margin), min(1.0, t_hi + margin)
+    ends = [contact.a + t * (contact.b - contact.a) for t in (t_lo, t_hi)]
+    points = [[float(p[0]), float(p[1])] for p in ends]
+    region = points[:1] if points[0] == points[1] else points
+    return {'region': region, 'normal': contact.edge_normal, 'friction': friction, 'normal_uncertainty': 0.0}
+
+
+def _needs(solver: Solver, members: list[str], scene: Scene) -> str:
+    """What a contact set would need to become feasible, in words."""
+    found = needed(solver, members)
+    if found is None:
+        return 'not even with 200x the bounds'
+    factor, poses = found
+    parts = []
+    for group, (theta, dx, dy) in poses.items():
+        unc = scene.groups[group]
+        label = f'static part {group!r}' if group else 'the static parts'
+        parts.append(f'{label}: a tilt of {theta:.3g} rad and an offset of ({1e3 * dx:.3g}, {1e3 * dy:.3g}) mm, '
+                     f'against bounds of +-{unc.orientation:g} rad and +-{1e3 * unc.position:g} mm')
+    return f'it would need {factor:.3g}x the bounds ({"; ".join(parts)})'
 
 
 def explicit_from_geometric(data: dict[str, Any], where: Where) -> dict[str, Any]:
     """The explicit task dict equivalent to a geometric one (``where`` reports errors)."""
-    where.keys(data, '', TOP_KEYS, {'task', 'moving', 'static', 'basic_contacts', 'situations'})
+    key = hashlib.sha256(json.dumps([where.source, data], sort_keys=True, default=str).encode()).hexdigest()
+    if key in _CACHE:
+        copy: dict[str, Any] = json.loads(json.dumps(_CACHE[key]))   # a copy: callers may change it
+        return copy
+    out = _explicit(data, where)
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = json.loads(json.dumps(out))
+    return out
+
+
+def parse_scene(data: dict[str, Any], where: Where) -> tuple[dict[str, FloatArray], Scene]:
+    """The polygons (moving and static, by name) and the scene with its pose groups."""
     polygons: dict[str, FloatArray] = {}
     moving = where.mapping(data['moving'], 'moving')
     where.keys(moving, 'moving', {'polygon'}, {'polygon'})
@@ -114,43 +167,110 @@ def explicit_from_geometric(data: dict[str, Any], where: Where) -> dict[str, Any
     static = where.mapping(data['static'], 'static')
     if not static:
         where.fail('static', 'expected at least one static part', static)
+    shared = _uncertainty(where, data.get('uncertainty', {}), 'uncertainty')
+    groups: dict[str, Uncertainty] = {SHARED: shared}
+    group_of: dict[str, str] = {}
     for name, spec in static.items():
         where.name(name, f'static.{name}')
         if name == MOVING:
             where.fail(f'static.{name}', f"'{MOVING}' is the held part's name", name)
         spec = where.mapping(spec, f'static.{name}')
-        where.keys(spec, f'static.{name}', {'polygon'}, {'polygon'})
+        where.keys(spec, f'static.{name}', STATIC_KEYS, {'polygon'})
         polygons[name] = parse_polygon(where, spec['polygon'], f'static.{name}.polygon')
-    unc = where.mapping(data.get('uncertainty', {}), 'uncertainty')
-    where.keys(unc, 'uncertainty', {'position', 'orientation'}, set())
-    rho = where.number(unc.get('position', 0.0), 'uncertainty.position', minimum=0.0)
-    phi = where.number(unc.get('orientation', 0.0), 'uncertainty.orientation', minimum=0.0)
-    if phi >= math.pi / 4:
-        where.fail('uncertainty.orientation', 'must be < pi/4 rad', phi)
+        if 'uncertainty' in spec:
+            groups[name] = _uncertainty(where, spec['uncertainty'], f'static.{name}.uncertainty')
+            group_of[name] = name
+        else:
+            group_of[name] = SHARED
+    scene = Scene(polygons[MOVING], {k: v for k, v in polygons.items() if k != MOVING}, groups, group_of)
+    for name in static:
+        if scene.overlaps(group_of[name], np.zeros(1), np.zeros((1, 2)), only=name)[0]:
+            where.fail(f'static.{name}.polygon', 'overlaps the moving part at the drawn configuration '
+                       '(draw the parts touching, not overlapping)', static[name]['polygon'])
+    return polygons, scene
+
+
+def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
+    where.keys(data, '', TOP_KEYS, {'task', 'moving', 'static', 'basic_contacts', 'situations'})
+    polygons, scene = parse_scene(data, where)
     friction = where.number(data.get('friction', 0.0), 'friction', minimum=0.0)
+    mode = data.get('domains', PER_SITUATION)
+    if mode not in (PER_SITUATION, PER_CONTACT):
+        where.fail('domains', f'expected {PER_SITUATION} or {PER_CONTACT}', mode)
     contacts_in = where.mapping(data['basic_contacts'], 'basic_contacts')
     if not contacts_in:
         where.fail('basic_contacts', 'expected at least one basic contact', contacts_in)
-    contacts_out: dict[str, Any] = {}
+    geometries: dict[str, ContactGeometry] = {}
+    frictions: dict[str, float] = {}
+    given: dict[str, Any] = {}
     for name, spec in contacts_in.items():
         path = f'basic_contacts.{name}'
         where.name(name, path)
         spec = where.mapping(spec, path)
+        if ('region' in spec or 'normal' in spec) and ('vertex' in spec or 'edge' in spec):
+            where.fail(path, 'give either vertex and edge (derived from the parts) or region and normal '
+                       '(explicit), not both', sorted(spec))
+        if 'region' in spec or 'normal' in spec:      # given explicitly: taken as it is
+            where.keys(spec, path, EXPLICIT_CONTACT_KEYS, {'region', 'normal'})
+            given[name] = {'friction': friction, **spec}
+            continue
         where.keys(spec, path, CONTACT_KEYS, {'vertex', 'edge'})
         vertex = _feature(where, spec['vertex'], f'{path}.vertex', polygons)
         edge = _feature(where, spec['edge'], f'{path}.edge', polygons)
         if (vertex[0] == MOVING) == (edge[0] == MOVING):
             where.fail(path, f"one of vertex and edge must be on '{MOVING}' and the other on a static part",
                        {'vertex': list(vertex), 'edge': list(edge)})
-        try:
-            region, normal, spread = derive_contact(polygons, vertex, edge, rho, phi)
-        except ValueError as exc:
-            where.fail(path, str(exc), {'vertex': list(vertex), 'edge': list(edge)})
-        contacts_out[name] = {
-            'region': region, 'normal': normal,
-            'friction': where.number(spec.get('friction', friction), f'{path}.friction', minimum=0.0),
-            'normal_uncertainty': spread}
-    out = {'task': data['task'], 'basic_contacts': contacts_out, 'situations': data['situations']}
+        geometries[name] = _contact_geometry(name, vertex, edge, polygons)
+        frictions[name] = where.number(spec.get('friction', friction), f'{path}.friction', minimum=0.0)
+    solver = Solver(scene, list(geometries.values()))
+    for name in geometries:
+        if not solver.feasible([name]):
+            where.fail(f'basic_contacts.{name}', f'cannot be reached: no pose within the bounds makes it hold '
+                       f'without the parts overlapping; {_needs(solver, [name], scene)}',
+                       {k: contacts_in[name][k] for k in ('vertex', 'edge')})
+    situations = where.mapping(data['situations'], 'situations')
+    members_of: dict[str, list[str]] = {}
+    known = set(geometries) | set(given)
+    for sname, members in situations.items():
+        path = f'situations.{sname}'
+        where.name(sname, path)
+        if members is None:
+            members = []
+        if not isinstance(members, list):
+            where.fail(path, 'expected a list of basic contact names ([] for no contact)', members)
+        for i, item in enumerate(members):
+            if not isinstance(item, str) or item not in known:
+                where.fail(f'{path}[{i}]', f'unknown basic contact; known: {sorted(known)}', item)
+        if len(set(members)) != len(members):
+            where.fail(path, 'a basic contact is listed twice', members)
+        derived = [m for m in members if m in geometries]
+        if not solver.feasible(derived):
+            where.fail(path, f'cannot happen: no pose within the bounds makes {derived} hold at once '
+                       f'without the parts overlapping; {_needs(solver, derived, scene)}', members)
+        members_of[sname] = list(members)
+    # The shared contacts: per_situation derives them over the poses at which each alone holds without
+    # overlap (they serve the one-contact situations); per_contact, the paper's way, over the whole
+    # uncertainty, each on its own.
+    single = solver if mode == PER_SITUATION else Solver(scene.without_overlap(), list(geometries.values()))
+    contacts_out: dict[str, Any] = {}
+    for name in contacts_in:   # in the file's order
+        if name in given:
+            contacts_out[name] = given[name]
+        else:
+            (poses,) = single.poses([name]).values()
+            contacts_out[name] = restricted(geometries[name], poses, frictions[name])
+    out: dict[str, Any] = {'task': data['task'], 'basic_contacts': contacts_out, 'situations': members_of}
+    if mode == PER_SITUATION:
+        per: dict[str, Any] = {}
+        for sname, members in members_of.items():
+            derived = [m for m in members if m in geometries]
+            if len(derived) < 2:
+                continue   # one contact alone: its poses are the contact's own
+            poses_by_group = solver.poses(derived)
+            per[sname] = {m: restricted(geometries[m], poses_by_group[solver.group_of(m)], frictions[m])
+                          for m in derived}
+        if per:
+            out['situation_contacts'] = per
     for key in ('frame_id', 'description'):
         if key in data:
             out[key] = data[key]
@@ -161,7 +281,7 @@ def _feature(where: Where, value: Any, path: str, polygons: dict[str, FloatArray
     if not isinstance(value, list) or len(value) != 2:
         where.fail(path, 'expected [part, index]', value)
     part, index = value
-    if part not in polygons:
+    if not isinstance(part, str) or part not in polygons:
         where.fail(path, f'unknown part; parts: {sorted(polygons)}', part)
     if isinstance(index, bool) or not isinstance(index, int):
         where.fail(path, 'index must be an integer', index)

@@ -41,10 +41,9 @@ def labelled_samples(
     Each is a model wrench plus uniform noise within ``eps``, so the true
     situation is always among the compatible ones.
     """
-    by_name = {c.name: c for c in task.contacts}
     out = []
-    for situation in task.situations:
-        contacts = [by_name[name] for name in situation.contacts]
+    for j, situation in enumerate(task.situations):
+        contacts = task.contacts_of(j)   # a situation's own contacts, where it has them
         for _ in range(per_situation):
             noise = rng.uniform(-1.0, 1.0, 3) * np.asarray(eps)
             out.append((situation.name, sample_wrench(rng, contacts, magnitude) + noise))
@@ -110,8 +109,7 @@ def random_wrenches(rng: np.random.Generator, task: Task, eps: FloatArray, count
     for _ in range(count):
         pick = rng.random()
         if pick < 0.5:
-            situation = task.situations[rng.integers(len(task.situations))]
-            contacts = [c for c in task.contacts if c.name in situation.contacts]
+            contacts = task.contacts_of(int(rng.integers(len(task.situations))))
             w = sample_wrench(rng, contacts) + rng.uniform(-3, 3, 3) * eps
         elif pick < 0.75:
             w = rng.normal(size=3)

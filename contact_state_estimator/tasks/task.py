@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from itertools import combinations
 import math
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,6 +29,34 @@ class Situation:
 
     name: str
     contacts: tuple[str, ...]
+
+
+#: Most convex cones the domains of a task may need (each costs a hull and a few axes).
+MAX_CONES = 20_000
+
+
+def check_work(contacts: Sequence[BasicContact], targets: Sequence[Key]) -> None:
+    """Refuse, before any of it is done, a task whose domains would need more than MAX_CONES cones.
+
+    A situation of n contacts has domains for all its subsets of up to 3 contacts, and each of
+    those is a product of its contacts' pieces: the work grows as C(n, 3) times pieces cubed.
+    """
+    pieces = [c.piece_count for c in contacts]
+    seen: set[Key] = set()
+    total = 0
+    for target in targets:
+        members = sorted(target)
+        for size in range(1, min(len(members), 3) + 1):
+            for subset in combinations(members, size):
+                key = frozenset(subset)
+                if key in seen:
+                    continue
+                seen.add(key)
+                total += math.prod(pieces[i] for i in subset)
+                if total > MAX_CONES:
+                    raise TaskError(f'the domains would need more than {MAX_CONES} convex cones (a situation of n '
+                                    'contacts needs all their triples, each a product of the contacts\' pieces); '
+                                    'use fewer contacts per situation or simpler regions')
 
 
 def validate_epsilon(eps: ArrayLike, what: str = 'epsilon') -> FloatArray:
@@ -68,7 +97,13 @@ class Task:
         situations: Sequence[Situation],
         frame_id: str = '',
         source: str = '',
+        situation_contacts: Mapping[str, Sequence[BasicContact]] | None = None,
     ) -> None:
+        """A task; raises TaskError.
+
+        ``situation_contacts``: for some situations, their contacts derived over their own poses
+        (same names as ``contacts``): their domains are built from those instead of the shared ones.
+        """
         self.name = name
         self.frame_id = frame_id
         self.source = source
@@ -77,16 +112,44 @@ class Task:
         index = {c.name: i for i, c in enumerate(self.contacts)}
         if len(index) != len(self.contacts):
             raise TaskError(f'{name}: duplicate basic contact names')
+        own = dict(situation_contacts or {})
+        everything = list(self.contacts)   # the shared contacts, then each situation's own ones
+        targets: list[Key] = []
+        self._own: dict[int, tuple[BasicContact, ...]] = {}
         try:
-            self._targets: tuple[Key, ...] = tuple(
-                frozenset(index[c] for c in s.contacts) for s in self.situations
-            )
+            for j, s in enumerate(self.situations):
+                if s.name in own:
+                    mine = {c.name: c for c in own[s.name]}
+                    if set(mine) != set(s.contacts):
+                        raise TaskError(f'{name}: situation {s.name!r}: its own contacts {sorted(mine)} are '
+                                        f'not its contacts {sorted(s.contacts)}')
+                    first = len(everything)
+                    everything += [mine[c] for c in s.contacts]
+                    targets.append(frozenset(range(first, len(everything))))
+                    self._own[j] = tuple(mine[c] for c in s.contacts)
+                else:
+                    targets.append(frozenset(index[c] for c in s.contacts))
         except KeyError as exc:
             raise TaskError(f'{name}: situation names unknown contact {exc.args[0]!r}') from None
-        self.domains: dict[Key, Domain] = build_domains(self.contacts, self._targets)
+        self._targets: tuple[Key, ...] = tuple(targets)
+        self._all_contacts = tuple(everything)
+        check_work(self._all_contacts, self._targets)
+        self.domains: dict[Key, Domain] = build_domains(self._all_contacts, self._targets)
         self._kernels: dict[str, Kernel | SeparatingAxisKernel] = {}
         self._subsets: BoolArray | None = None
         self._names = [s.name for s in self.situations]
+
+    def contacts_of(self, situation: int) -> tuple[BasicContact, ...]:
+        """The contacts of situation ``situation`` (index) as its domain uses them."""
+        if situation in self._own:
+            return self._own[situation]
+        by_name = {c.name: c for c in self.contacts}
+        return tuple(by_name[c] for c in self.situations[situation].contacts)
+
+    @property
+    def situation_contacts(self) -> dict[str, tuple[BasicContact, ...]]:
+        """The situations that have contacts of their own (derived over their own poses)."""
+        return {self.situations[j].name: c for j, c in self._own.items()}
 
     def prepare(self, engine: str | None = None) -> None:
         """Build the engine's kernel now (it is otherwise built on first use)."""
@@ -96,7 +159,7 @@ class Task:
     def proper_subsets(self) -> BoolArray:
         """``(S, S)``: entry ``[s, t]`` is True when situation t's contacts are a proper subset of s's."""
         if self._subsets is None:
-            sets = self._targets
+            sets = [frozenset(s.contacts) for s in self.situations]   # by name: own contacts are the same
             self._subsets = np.array([[b < a for b in sets] for a in sets], dtype=bool).reshape(
                 len(sets), len(sets))
         return self._subsets

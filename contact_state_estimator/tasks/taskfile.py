@@ -18,12 +18,16 @@ from ..errors import TaskError
 from ..geometry.contact import BasicContact
 from .geometric import explicit_from_geometric
 from .task import Situation, Task
-from .validation import Where, check_simple, parse_points
+from .validation import ANGLE_MAX, Where, check_simple, parse_points
 
 #: Task files larger than this are refused.
 MAX_FILE_BYTES = 1 << 20
+#: Most points in one contact region.
+MAX_REGION_POINTS = 64
+#: Most basic contacts in one situation.
+MAX_SITUATION_CONTACTS = 16
 
-TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations'}
+TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations', 'situation_contacts'}
 CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
 
 
@@ -82,6 +86,9 @@ def parse_region(where: Where, value: Any, path: str) -> np.ndarray:
     """A point, a segment or a convex polygon (returned counter-clockwise)."""
     if not isinstance(value, (list, tuple)) or not value:
         where.fail(path, 'expected a list of 1 or more points [[x, y], ...]', value)
+    if len(value) > MAX_REGION_POINTS:
+        where.fail(path, f'a region may have at most {MAX_REGION_POINTS} points (each adds pieces to every '
+                   f'domain it is in)', f'{len(value)} points', show=True)
     pts = parse_points(where, value, path)
     if len(pts) <= 2:
         return pts
@@ -101,9 +108,9 @@ def _contact(where: Where, name: str, value: Any, path: str) -> BasicContact:
     spec = where.mapping(value, path)
     where.keys(spec, path, CONTACT_KEYS, {'region', 'normal'})
     region = parse_region(where, spec['region'], f'{path}.region')
-    normal = where.number(spec['normal'], f'{path}.normal')
+    normal = where.number(spec['normal'], f'{path}.normal', -ANGLE_MAX, ANGLE_MAX)
     friction = where.number(spec.get('friction', 0.0), f'{path}.friction', minimum=0.0)
-    spread = where.number(spec.get('normal_uncertainty', 0.0), f'{path}.normal_uncertainty', minimum=0.0)
+    spread = where.number(spec.get('normal_uncertainty', 0.0), f'{path}.normal_uncertainty', 0.0, math.pi)
     width = 2 * (math.atan(friction) + spread)
     if width >= math.pi:
         where.fail(path, f'force cone 2*(atan(friction) + normal_uncertainty) = {width:.6g} rad '
@@ -116,6 +123,9 @@ def _situation(where: Where, name: str, value: Any, path: str, known: set[str]) 
         value = []
     if not isinstance(value, list):
         where.fail(path, 'expected a list of basic contact names ([] for no contact)', value)
+    if len(value) > MAX_SITUATION_CONTACTS:
+        where.fail(path, f'a situation may have at most {MAX_SITUATION_CONTACTS} basic contacts (its domain '
+                   'grows with the number of their triples)', f'{len(value)} contacts', show=True)
     members: list[str] = []
     for i, item in enumerate(value):
         item_path = f'{path}[{i}]'
@@ -154,4 +164,25 @@ def task_from_dict(data: Any, source: str = '<task>') -> Task:
     for key, members in situations_spec.items():
         where.name(key, f'situations.{key}')
         situations.append(_situation(where, key, members, f'situations.{key}', known))
-    return Task(name, contacts, situations, frame_id=frame_id, source=source)
+    own = _situation_contacts(where, top.get('situation_contacts', {}), situations)
+    try:
+        return Task(name, contacts, situations, frame_id=frame_id, source=source, situation_contacts=own)
+    except TaskError as exc:
+        raise TaskError(f'{source}: {exc}') from None
+
+
+def _situation_contacts(where: Where, value: Any, situations: list[Situation]) -> dict[str, list[BasicContact]]:
+    """The optional per-situation contacts: situation -> its contacts restricted to its own poses."""
+    spec = where.mapping(value, 'situation_contacts')
+    members = {s.name: s.contacts for s in situations}
+    out: dict[str, list[BasicContact]] = {}
+    for sname, contacts in spec.items():
+        path = f'situation_contacts.{sname}'
+        if sname not in members:
+            where.fail(path, f'unknown situation; known: {sorted(members)}', sname)
+        contacts = where.mapping(contacts, path)
+        if set(contacts) != set(members[sname]):
+            where.fail(path, f'must give exactly the situation\'s contacts {list(members[sname])}',
+                       sorted(contacts))
+        out[sname] = [_contact(where, c, contacts[c], f'{path}.{c}') for c in members[sname]]
+    return out

@@ -10,6 +10,13 @@ from shapely.geometry import Polygon
 
 from ..errors import TaskError
 
+#: Coordinates are in metres and must lie within +-this (a part larger than 2 km is a unit mistake).
+COORDINATE_MAX = 1e3
+#: Angles (rad) must lie within +-this: 90 is surely degrees.
+ANGLE_MAX = 4 * math.pi
+#: Points closer than this (m) are one point (a region or polygon may not repeat one).
+POINT_TOL = 1e-12
+
 
 class Where:
     """The file being read, for error messages."""
@@ -43,23 +50,30 @@ class Where:
             self.fail(path, 'expected a non-empty name', value)
         return value
 
-    def number(self, value: Any, path: str, minimum: float | None = None) -> float:
-        """``value`` as a finite float, at least ``minimum`` if given."""
+    def number(self, value: Any, path: str, minimum: float | None = None,
+               maximum: float | None = None) -> float:
+        """``value`` as a finite float, within ``[minimum, maximum]`` where given."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(path, 'expected a number', value)
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:   # an integer with hundreds of digits
+            self.fail(path, 'expected a finite number', f'{str(value)[:20]}... ({len(str(value))} digits)',
+                      show=True)
         if not math.isfinite(number):
             self.fail(path, 'expected a finite number', value)
         if minimum is not None and number < minimum:
             self.fail(path, f'must be >= {minimum:g}', value)
+        if maximum is not None and number > maximum:
+            self.fail(path, f'must be <= {maximum:g}', value)
         return number
 
 
 def parse_point(where: Where, value: Any, path: str) -> list[float]:
-    """A point [x, y] of two finite numbers."""
+    """A point [x, y] of two finite numbers within +-COORDINATE_MAX (m)."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         where.fail(path, 'expected a point [x, y]', value)
-    return [where.number(v, f'{path}[{i}]') for i, v in enumerate(value)]
+    return [where.number(v, f'{path}[{i}]', -COORDINATE_MAX, COORDINATE_MAX) for i, v in enumerate(value)]
 
 
 def parse_points(where: Where, value: Any, path: str) -> np.ndarray:

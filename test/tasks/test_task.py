@@ -114,12 +114,11 @@ def test_subset_monotonicity(seed):
 def test_corner_task_shape_and_its_own_wrenches():
     task = load_task(CORNER)
     assert task.name == 'block_in_corner' and task.frame_id == 'block'
-    assert len(task.situation_names) == 19
-    by_name = {c.name: c for c in task.contacts}
+    assert len(task.situation_names) == 16
     rng = np.random.default_rng(7)
     eps = np.array([0.0625, 0.0625, 0.0007])
-    for situation in task.situations:
-        w = sample_wrench(rng, [by_name[n] for n in situation.contacts]) + eps * 0.9
+    for j, situation in enumerate(task.situations):
+        w = sample_wrench(rng, task.contacts_of(j)) + eps * 0.9
         assert situation.name in task.classify(w, eps)
 
 

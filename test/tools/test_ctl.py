@@ -133,7 +133,7 @@ def test_usage_errors_exit_2():
 def test_task_prints_the_situations(node_process):
     out = ctl('--timeout', '20', 'task')
     assert out.returncode == 0, out.stderr
-    assert 'task: block_in_corner' in out.stdout and 'situations (19):' in out.stdout
+    assert 'task: block_in_corner' in out.stdout and 'situations (16):' in out.stdout
     assert 'seated' in out.stdout and 'v1_floor, v2_floor, v1_wall, t_left' in out.stdout
 
 

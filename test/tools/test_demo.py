@@ -14,7 +14,7 @@ pytestmark = pytest.mark.skipif(not (Path(sys.executable).parent / 'contact_stat
 def test_demo_feeds_the_node_and_reports(capsys):
     assert main(['--per-situation', '1', '--rate', '100']) == 0
     out = capsys.readouterr().out
-    assert 'summary: 19 sent, 19 received; true situation compatible in 19/19, minimal in ' in out
+    assert 'summary: 16 sent, 16 received; true situation compatible in 16/16, minimal in ' in out
     assert 'the only minimal one in' in out and 'mean sizes: compatible' in out
     assert 'node exited with code 0' in out
-    assert out.count(' ok   minimal:') == 19
+    assert out.count(' ok   minimal:') == 16
