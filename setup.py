@@ -45,6 +45,7 @@ setup(
             'contact_state_plot = contact_state_estimator.tools.plot:main',
             'contact_state_tune = contact_state_estimator.tools.tune:main',
             'contact_state_ctl = contact_state_estimator.tools.ctl:main',
+            'contact_state_situations = contact_state_estimator.tools.situations:main',
         ],
     },
 )

@@ -16,10 +16,9 @@ from contact_state_estimator.tools.plot import view_radius
 
 def lp_classify(task: Task, wrench: np.ndarray, eps: np.ndarray) -> list[str]:
     """One plain LP feasibility test of the model per situation (scipy linprog, HiGHS)."""
-    by_name = {c.name: c for c in task.contacts}
     out = []
-    for situation in task.situations:
-        contacts = [by_name[n] for n in situation.contacts]
+    for j, situation in enumerate(task.situations):
+        contacts = list(task.contacts_of(j))
         if box_scale(contacts, wrench, eps, stop_below=1.0) <= 1.0:
             out.append(situation.name)
     return out

@@ -110,7 +110,7 @@ def random_200(rng: np.random.Generator) -> Task:
 def section_single(quick: bool) -> list[str]:
     rng = np.random.default_rng(1)
     corner = load_task(CORNER)
-    tasks = {'1 situation, 1 contact': one_contact_task(), 'corner, 19 situations': corner,
+    tasks = {'1 situation, 1 contact': one_contact_task(), f'corner, {len(corner.situations)} situations': corner,
              'random, 200 situations': random_200(rng)}
     lines = ['## 1. One sample: `Task.classify`', '',
              '| task / engine | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
@@ -205,6 +205,44 @@ def section_scaling(quick: bool) -> list[str]:
     return lines
 
 
+def section_derivation(quick: bool) -> list[str]:
+    """What per_situation domains buy over the paper's per_contact ones, on physical wrenches."""
+    from physical import Model
+    import yaml
+
+    from contact_state_estimator.tasks.taskfile import task_from_dict
+
+    data = yaml.safe_load(CORNER.read_text())
+    tasks = {mode: task_from_dict({**data, 'domains': mode}, mode) for mode in ('per_contact', 'per_situation')}
+    model = Model(data)
+    rng = np.random.default_rng(6)
+    eps = np.array([0.0625, 0.0625, 0.000665])
+    names = tasks['per_situation'].situation_names
+    samples: list[tuple[str, np.ndarray]] = []
+    for situation in tasks['per_situation'].situations:
+        members = list(situation.contacts)
+        poses = model.poses(members, rng, attempts=20 if quick else 80) if members else [(0.0, np.zeros(2))]
+        for k in range(10 if quick else 60):
+            theta, delta = poses[k % len(poses)]
+            w = model.wrench(members, theta, delta, rng) if members else np.zeros(3)
+            samples.append((situation.name, w + rng.uniform(-1, 1, 3) * eps))
+    lines = ['## 6. Geometric derivation: per_contact (the paper) against per_situation', '',
+             f'Corner task, {len(samples)} physical wrenches: joint poses inside the bounds found by the test '
+             "suite's independent sampler (test/physical.py), forces in the actual cones, noise uniform within "
+             'the Mini45 epsilon.', '',
+             '| domains | true situation compatible | true among minimal | minimal is exactly the truth | '
+             'mean compatible | mean minimal |', '|---|---|---|---|---|---|']
+    for mode, task in tasks.items():
+        flags = task.classify_batch(np.array([w for _, w in samples]), eps)
+        minimal = task.minimal_flags(flags)
+        truth = np.array([names.index(n) for n, _ in samples])
+        rows = np.arange(len(samples))
+        single = np.array([m.sum() == 1 and m[t] for m, t in zip(minimal, truth)])
+        lines.append(f'| {mode} | {100 * flags[rows, truth].mean():.1f} % | {100 * minimal[rows, truth].mean():.1f} % | '
+                     f'{100 * single.mean():.1f} % | {flags.sum(axis=1).mean():.2f} | {minimal.sum(axis=1).mean():.2f} |')
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer calls (a smoke run, not for figures)')
@@ -218,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--output', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     lines = ['# contact_state_estimator benchmark', '', *machine(), '']
-    for section in (section_single, section_batch, section_scaling):
+    for section in (section_single, section_batch, section_scaling, section_derivation):
         lines += section(args.quick) + ['']
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 import time
 from typing import Any, Callable
 
@@ -11,10 +12,16 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from contact_state_estimator.ros.messages import wrench_msg  # noqa: F401 - re-exported for the tests
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
 from contact_state_msgs.msg import ContactSituations, TaskDescription
+
+ROOT = Path(__file__).resolve().parents[1]
+TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
+EPS = (0.0625, 0.0625, 0.0007)
 
 
 class Probe:
@@ -70,3 +77,26 @@ def new_context() -> Context:
     context = Context()
     rclpy.init(context=context)
     return context
+
+
+def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
+    context, executor, nodes = ros
+    values = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2], **params}
+    node = ContactStateEstimatorNode(
+        context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    nodes.append(node)
+    executor.add_node(node)
+    probe = Probe(context, executor)
+    probe.connect(node)
+    return node, probe
+
+
+def send(node, probe, msgs):
+    """Publish one at a time, waiting until the node has taken each; return the new results."""
+    first, published = len(probe.results), node.stats.published
+    for msg in msgs:
+        seen = node.stats.received
+        probe.pub.publish(msg)
+        assert probe.spin_until(lambda seen=seen: node.stats.received > seen), 'sample not received'
+    probe.spin_until(lambda: len(probe.results) - first >= node.stats.published - published, 5.0)
+    return probe.results[first:]

@@ -17,6 +17,7 @@ def test_quick_benchmark_writes_a_table(tmp_path, capsys):
     assert '- machine: ' in text and 'cores' in text and 'Python' in text
     for heading in ('## 1. One sample', '## 2. Batch', '## 3. Scaling'):
         assert heading in text
-    assert '| corner, 19 situations: separating_axis |' in text
+    assert '| corner, 16 situations: separating_axis |' in text
+    assert '## 6. Geometric derivation' in text and '| per_situation |' in text
     assert 'LP (scipy linprog per situation)' in text and 'naive shapely' in text
     assert text in capsys.readouterr().out

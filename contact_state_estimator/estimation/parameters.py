@@ -194,7 +194,7 @@ def help_table() -> str:
         default = spec.default if spec.default != '' else "''"
         unit = f' [{spec.unit}]' if spec.unit else ''
         lines.append(f'  {spec.name} (default {default}){unit}')
-        lines.append(f'      {spec.description}.')
+        lines.append(f"      {spec.description.rstrip('.')}.")
         if spec.constraint_text:
             lines.append(f'      Constraints: {spec.constraint_text}.')
     return '\n'.join(lines)

@@ -17,10 +17,7 @@ from typing import Any, Iterator
 import numpy as np
 from rosbags.interfaces import Connection
 from rosbags.rosbag1 import Reader as Reader1
-from rosbags.rosbag1 import ReaderError as Reader1Error
 from rosbags.rosbag2 import Reader as Reader2
-from rosbags.rosbag2 import ReaderError as Reader2Error
-from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from ..errors import BagError
@@ -54,30 +51,55 @@ class WrenchChunk:
         return np.asarray(self.sec + self.nanosec * 1e-9, dtype=np.float64)
 
 
+#: The first bytes of a ROS 1 bag file (whatever its name says).
+ROS1_MAGIC = b'#ROSBAG V2.0'
+
+
 def _is_ros1(path: Path) -> bool:
-    return path.is_file() and path.suffix == '.bag'
+    """A ROS 1 bag, told by its content (a file starting with the ROS 1 magic), not its extension."""
+    if not path.is_file():
+        return False
+    with open(path, 'rb') as handle:
+        return handle.read(len(ROS1_MAGIC)) == ROS1_MAGIC
 
 
 class WrenchBag:
     """A bag opened for one WrenchStamped topic: ``with WrenchBag(path) as bag: ...``."""
 
-    def __init__(self, path: str | Path, topic: str | None = None) -> None:
+    def __init__(self, path: str | Path, topic: str | None = None, accept_partial: bool = False) -> None:
+        """Open ``path`` (a rosbag2 folder, .mcap or .db3 file, or a ROS 1 bag of any name).
+
+        ``accept_partial``: warn (on standard error) instead of failing when
+        fewer messages can be read than the bag declares.
+        """
         self.path = Path(path)
         self.requested = topic
+        self.accept_partial = accept_partial
+        self.read = 0   #: messages read so far
         if not self.path.exists():
             raise BagError(f'{self.path}: no such bag')
-        self.ros1 = _is_ros1(self.path)
+        if not self.path.is_dir() and not self.path.is_file():
+            raise BagError(f'{self.path}: not a bag (neither a file nor a bag folder)')
         try:
-            self._reader: Any = Reader1(self.path) if self.ros1 else Reader2(self.path)
-        except (Reader1Error, Reader2Error, OSError, ValueError) as exc:
-            raise BagError(f'{self.path}: not a readable bag: {exc}') from None
+            self.ros1 = _is_ros1(self.path)
+            if self.ros1:
+                self._reader: Any = Reader1(self.path)
+            elif self.path.is_file() and self.path.suffix.lower() not in ('.mcap', '.db3'):
+                raise BagError(f'{self.path}: not a bag: a ROS 1 bag starts with {ROS1_MAGIC.decode()}, and a '
+                               'rosbag2 bag is a folder (or a .mcap or .db3 file)')
+            else:
+                self._reader = Reader2(self.path)
+        except BagError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - any reader failure is a bad bag
+            raise BagError(f'{self.path}: not a readable bag: {_reason(exc)}') from None
         self.connection: Connection | None = None
 
     def __enter__(self) -> WrenchBag:
         try:
             self._reader.open()
-        except (Reader1Error, Reader2Error, OSError, ValueError, KeyError) as exc:
-            raise BagError(f'{self.path}: cannot open bag (corrupt or truncated?): {exc}') from None
+        except Exception as exc:  # noqa: BLE001 - any reader failure is a bad bag
+            raise BagError(f'{self.path}: cannot open bag (corrupt or truncated?): {_reason(exc)}') from None
         self.connection = self._select()
         return self
 
@@ -86,16 +108,21 @@ class WrenchBag:
         self._reader.close()
 
     def topics(self) -> dict[str, str]:
-        """Every topic of the bag and its type."""
-        return {c.topic: c.msgtype for c in self._reader.connections}
+        """Every topic of the bag and its type(s) (a ROS 1 topic may have connections of several types)."""
+        types: dict[str, list[str]] = {}
+        for c in self._reader.connections:
+            types.setdefault(c.topic, [])
+            if c.msgtype not in types[c.topic]:
+                types[c.topic].append(c.msgtype)
+        return {topic: ', '.join(kinds) for topic, kinds in types.items()}
 
     def _select(self) -> Connection:
         topics = self.topics()
-        wrench_topics = sorted(t for t, kind in topics.items() if kind == WRENCH)
+        wrench_topics = sorted({c.topic for c in self._reader.connections if c.msgtype == WRENCH})
         if self.requested is not None:
             if self.requested not in topics:
                 raise BagError(f'{self.path}: no topic {self.requested!r}; topics: {sorted(topics)}')
-            if topics[self.requested] != WRENCH:
+            if self.requested not in wrench_topics:
                 raise BagError(f'{self.path}: topic {self.requested!r} is {topics[self.requested]}, '
                                f'not {WRENCH}')
             name = self.requested
@@ -105,7 +132,7 @@ class WrenchBag:
             raise BagError(f'{self.path}: several {WRENCH} topics, choose one with --topic: {wrench_topics}')
         else:
             name = wrench_topics[0]
-        connections = [c for c in self._reader.connections if c.topic == name]
+        connections = [c for c in self._reader.connections if c.topic == name and c.msgtype == WRENCH]
         if self.ros1:
             for c in connections:
                 if c.digest != ROS1_WRENCH_MD5:
@@ -135,25 +162,54 @@ class WrenchBag:
         """The selected topic's samples in log-time order, ``size`` at a time."""
         rows: list[tuple[int, int, int, str, tuple[float, ...]]] = []
         index = 0
-        try:
-            for _, timestamp, raw in self._reader.messages(connections=self._connections):
-                try:
-                    msg = self._decode(raw)
-                except (SerdeError, ValueError, IndexError, KeyError) as exc:
-                    raise BagError(f'{self.path}: message {index} on {self.topic!r} cannot be decoded as '
-                                   f'{WRENCH}: {exc}') from None
+        iterator = iter(self._reader.messages(connections=self._connections))
+        while True:
+            try:
+                item = next(iterator)
+            except StopIteration:
+                break
+            except Exception as exc:  # noqa: BLE001 - a reader or decompressor failure mid-bag
+                raise BagError(f'{self.path}: read failed after {index} messages (corrupt or truncated?): '
+                               f'{_reason(exc)}') from None
+            _, timestamp, raw = item
+            try:
+                if not isinstance(raw, (bytes, bytearray, memoryview)):
+                    raise TypeError(f'the payload is {type(raw).__name__}, not bytes')
+                msg = self._decode(bytes(raw))
                 f, t = msg.wrench.force, msg.wrench.torque
-                rows.append((timestamp, msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
-                             (f.x, f.y, f.z, t.x, t.y, t.z)))
-                index += 1
-                if len(rows) == size:
-                    yield _chunk(rows)
-                    rows = []
-        except (Reader1Error, Reader2Error, OSError, EOFError) as exc:
-            raise BagError(f'{self.path}: read failed after {index} messages (corrupt or truncated?): '
-                           f'{exc}') from None
+                values = (float(f.x), float(f.y), float(f.z), float(t.x), float(t.y), float(t.z))
+                row = (int(timestamp), int(msg.header.stamp.sec), int(msg.header.stamp.nanosec),
+                       str(msg.header.frame_id), values)
+            except Exception as exc:  # noqa: BLE001 - whatever the payload is, it is not a WrenchStamped
+                raise BagError(f'{self.path}: message {index} on {self.topic!r} cannot be decoded as '
+                               f'{WRENCH}: {_reason(exc)}') from None
+            rows.append(row)
+            index += 1
+            self.read = index
+            if len(rows) == size:
+                yield _chunk(rows)
+                rows = []
         if rows:
             yield _chunk(rows)
+        self._check_count(index)
+
+    def _check_count(self, read: int) -> None:
+        """Fewer messages than the bag declares is lost data: an error, or a loud warning if accepted."""
+        declared = self.count
+        if read == declared:
+            return
+        text = (f'{self.path}: read {read} of the {declared} messages the bag declares on {self.topic!r} '
+                '(corrupt or truncated?)')
+        if not self.accept_partial:
+            raise BagError(text + '; pass --accept-partial to use what could be read')
+        import sys  # noqa: PLC0415
+        print(f'warning: {text}; using what could be read', file=sys.stderr)
+
+
+def _reason(exc: BaseException) -> str:
+    """An exception as one short line, with its kind when its text alone says little."""
+    text = str(exc).splitlines()[0] if str(exc) else ''
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
 
 
 def _chunk(rows: list[tuple[int, int, int, str, tuple[float, ...]]]) -> WrenchChunk:

@@ -7,13 +7,16 @@ all geometry lives in the library.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 import math
+import os
 import struct
 import sys
+import tempfile
 import threading
 import time
-from typing import Any
+from typing import Any, Iterator
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
@@ -41,7 +44,7 @@ from ..estimation.estimator import (
     checked_epsilon,
 )
 from ..estimation.output import OutputPolicy
-from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, validate_value
+from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
 from ..io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches, encode_wrench, with_samples
@@ -443,18 +446,93 @@ class ContactStateEstimatorNode(Node):
         self._diagnostics.publish(array)
 
 
+USAGE = f"""usage: {NODE_NAME} [--ros-args -p task_file:=TASK.yaml [-p NAME:=VALUE ...] [--params-file P.yaml]]
+
+Classifies geometry_msgs/WrenchStamped messages on 'wrench' into the contact
+situations of a task file, publishing contact_state_msgs/ContactSituations on
+'contact_situations'. Arrays of doubles must be written with doubles, e.g.
+-p "sensor_pose:=[0.0, 0.03, 0.0]".
+
+parameters:
+"""
+
+#: Hints for rcl's argument errors, by a phrase of its message.
+_RCL_HINTS = {
+    'Sequence should be of same type': 'write every number of an array of doubles with a decimal point, '
+                                       'e.g. [0.0, 0.03, 0.0]',
+    'Cannot have a value before ros__parameters': 'a params file has the form NODE_NAME: {ros__parameters: '
+                                                  '{...}}; a task file is given with -p task_file:=FILE',
+    'Sequences can only be values': 'the params file is not valid ROS params YAML',
+}
+
+
+def wants_help(args: list[str]) -> bool:
+    """``-h``/``--help`` anywhere on the command line (also after ``--ros-args``)."""
+    return any(a in ('-h', '--help') for a in args[1:])
+
+
+def rcl_error_line(exc: BaseException) -> str:
+    """The start-up error of rcl as one line: its own text without the C source locations, and a hint."""
+    text = ' '.join(str(exc).split())
+    text = text.split(', at /')[0].removeprefix('failed to initialize rcl: ').strip()
+    if type(exc).__name__ == 'UnknownROSArgsError':
+        text = f'unknown ROS arguments {text}'
+    hint = next((h for phrase, h in _RCL_HINTS.items() if phrase in str(exc)), '')
+    return f'{text} ({hint})' if hint else text
+
+
+class _Captured:
+    def __init__(self) -> None:
+        self.handle = tempfile.TemporaryFile()
+
+    def text(self) -> str:
+        self.handle.seek(0)
+        return self.handle.read().decode('utf-8', 'replace')
+
+
+@contextlib.contextmanager
+def _stderr_captured() -> Iterator[_Captured]:
+    """File descriptor 2 (where rcl's C code logs) into a temporary file for the block."""
+    captured = _Captured()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    os.dup2(captured.handle.fileno(), 2)
+    try:
+        yield captured
+    finally:
+        sys.stderr.flush()
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _fail(text: str) -> int:
+    print(f'[ERROR] [{NODE_NAME}]: cannot start: {text}', file=sys.stderr)
+    return 1
+
+
 def main(args: list[str] | None = None) -> int:
-    """Console entry point; returns the process exit code."""
-    rclpy.init(args=args)
+    """Console entry point; returns the process exit code (1: could not start)."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        print(USAGE + help_table())
+        return 0
+    with _stderr_captured() as captured:
+        try:
+            rclpy.init(args=argv)
+            failure = None
+        except Exception as exc:  # noqa: BLE001 - rcl's argument and params-file errors, as one line
+            failure = rcl_error_line(exc)
+    if failure is not None:   # rcl's own "Failed to parse global arguments" says less than ours
+        return _fail(failure)
+    sys.stderr.write(captured.text())
     try:
         node = ContactStateEstimatorNode()
     except KeyboardInterrupt:   # stopped while starting: a clean exit all the same
         rclpy.try_shutdown()
         return 0
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
-        rclpy.logging.get_logger(NODE_NAME).error(f'cannot start: {exc}')
         rclpy.try_shutdown()
-        return 1
+        return _fail(' '.join(str(exc).split()) or type(exc).__name__)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

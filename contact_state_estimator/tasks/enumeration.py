@@ -121,7 +121,7 @@ def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str]) -> 
 def feasible_situations(solver: Solver, names: Sequence[str], max_contacts: int) -> list[tuple[str, ...]]:
     """Every feasible set of up to ``max_contacts`` of ``names`` (the empty set first), by size."""
     out: list[tuple[str, ...]] = [()]
-    level = [(n,) for n in names]
+    level: list[tuple[str, ...]] = [(n,) for n in names]
     size = 1
     while level and size <= max_contacts:
         out += level

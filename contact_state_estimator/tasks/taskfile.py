@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+import re
 from typing import Any
 
 import numpy as np
 import yaml
 
-from ..errors import TaskError
+from ..errors import InputError, TaskError
+from ..files import check_regular_file
 from ..geometry.contact import BasicContact
 from .geometric import explicit_from_geometric
 from .task import Situation, Task
@@ -22,6 +24,8 @@ from .validation import ANGLE_MAX, Where, check_simple, parse_points
 
 #: Task files larger than this are refused.
 MAX_FILE_BYTES = 1 << 20
+#: Deepest nesting of mappings and lists accepted in a YAML file.
+MAX_DEPTH = 32
 #: Most points in one contact region.
 MAX_REGION_POINTS = 64
 #: Most basic contacts in one situation.
@@ -37,7 +41,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
         for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+            key = self.construct_object(key_node, deep=True)
             if isinstance(key, (list, dict)):
                 raise yaml.constructor.ConstructorError(
                     None, None, f'unhashable key {key!r}', key_node.start_mark)
@@ -48,21 +52,53 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+#: YAML 1.2 floats: PyYAML (YAML 1.1) reads ``1e-3`` or ``1e300`` (no dot) as strings, which nobody means.
+_FLOAT = re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$''', re.X)
+_UniqueKeyLoader.add_implicit_resolver('tag:yaml.org,2002:float', _FLOAT, list('-+0123456789.'))
+
+
+def _yaml_error(source: str, exc: yaml.YAMLError) -> TaskError:
+    """One line: the file, where, and what (PyYAML's own text names '<unicode string>' and spans lines)."""
+    mark = getattr(exc, 'problem_mark', None) or getattr(exc, 'context_mark', None)
+    where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark is not None else ''
+    what = ' '.join(str(p) for p in (getattr(exc, 'context', None), getattr(exc, 'problem', None)) if p)
+    return TaskError(f'{source}: {where}invalid YAML: {what or str(exc).splitlines()[0]}')
+
+
 def parse_yaml(text: str, source: str) -> Any:
-    """Parse ``text`` safely: no aliases, no repeated keys."""
+    """Parse ``text`` safely: no aliases, no repeated keys, no nesting deeper than MAX_DEPTH."""
     try:
+        depth = 0
         for event in yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
                 line = event.start_mark.line + 1 if event.start_mark else '?'
                 raise TaskError(f'{source}: line {line}: YAML aliases are not allowed')
+            if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    line = event.start_mark.line + 1 if event.start_mark else '?'
+                    raise TaskError(f'{source}: line {line}: YAML nested deeper than {MAX_DEPTH} levels')
+            elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+                depth -= 1
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
-        raise TaskError(f'{source}: invalid YAML: {exc}') from None
+        raise _yaml_error(source, exc) from None
+    except RecursionError:
+        raise TaskError(f'{source}: YAML nested too deeply') from None
 
 
 def read_text(path: str | Path) -> str:
-    """Read a small UTF-8 text file, or raise TaskError naming it."""
+    """Read a small UTF-8 text file, or raise TaskError naming it (only regular files are opened)."""
     source = str(path)
+    try:
+        check_regular_file(path, 'task file')
+    except InputError as exc:
+        raise TaskError(str(exc)) from None
     try:
         with open(path, 'rb') as handle:
             data = handle.read(MAX_FILE_BYTES + 1)

@@ -8,10 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_helpers import Probe, new_context, stamp_of, wrench_msg
+from ros_helpers import EPS, TASK, send, stamp_of, start, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import TaskError, load_task
@@ -20,45 +18,7 @@ from contact_state_estimator.ros.node import ContactStateEstimatorNode
 from contact_state_estimator.tasks.synthetic import labelled_samples
 from contact_state_msgs.srv import Classify
 
-ROOT = Path(__file__).resolve().parents[2]
-TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
-EPS = (0.0625, 0.0625, 0.0007)
 PUSH = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])   # straight down-push reaction through x = 0.04: v2_on_floor
-
-
-@pytest.fixture
-def ros():
-    context = new_context()
-    executor = SingleThreadedExecutor(context=context)
-    nodes: list = []
-    yield context, executor, nodes
-    for node in nodes:
-        node.destroy_node()
-    executor.shutdown()
-    rclpy.try_shutdown(context=context)
-
-
-def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
-    context, executor, nodes = ros
-    values = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2], **params}
-    node = ContactStateEstimatorNode(
-        context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
-    nodes.append(node)
-    executor.add_node(node)
-    probe = Probe(context, executor)
-    probe.connect(node)
-    return node, probe
-
-
-def send(node, probe, msgs):
-    """Publish one at a time, waiting until the node has taken each; return the new results."""
-    first, published = len(probe.results), node.stats.published
-    for msg in msgs:
-        seen = node.stats.received
-        probe.pub.publish(msg)
-        assert probe.spin_until(lambda seen=seen: node.stats.received > seen), 'sample not received'
-    probe.spin_until(lambda: len(probe.results) - first >= node.stats.published - published, 5.0)
-    return probe.results[first:]
 
 
 def test_results_equal_the_library_in_order_with_stamp_and_frame(ros):

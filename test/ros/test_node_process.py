@@ -63,3 +63,49 @@ def test_bad_task_file_at_start_exits_non_zero_with_the_message(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
     assert f'{bad}: basic_contacts.a.friction: must be >= 0' in proc.stdout + proc.stderr
+
+
+TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
+
+
+def _start(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(SCRIPT), *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize('args', [['--help'], ['-h'], ['--ros-args', '--help']])
+def test_help_prints_the_usage_and_the_parameter_table(args):
+    proc = _start(*args)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith('usage: contact_state_estimator')
+    for name in ('task_file', 'epsilon.fx', 'sensor_pose', 'output.mode', 'tare.samples'):
+        assert f'\n  {name} (default ' in proc.stdout
+    assert '..' not in proc.stdout.replace('...', '')
+    assert 'Traceback' not in proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize(('args', 'message'), [
+    (['-p', f'task_file:={TASK}', '-p', 'sensor_pose:=[0, 0.03, 0]'],
+     "Couldn't parse parameter override rule: '-p sensor_pose:=[0, 0.03, 0]'"),
+    (['--params-file', 'UNPARSABLE'], "Couldn't parse params file"),
+    (['--params-file', str(TASK)], 'a params file has the form NODE_NAME: {ros__parameters'),
+    (['--bogus'], "unknown ROS arguments ['--bogus']"),
+    ([], 'no task file given'),
+])
+def test_start_up_errors_are_one_line_and_exit_1(tmp_path, args, message):
+    if 'UNPARSABLE' in args:
+        bad = tmp_path / 'bad_params.yaml'
+        bad.write_text('a: [\n')
+        args = [str(bad) if a == 'UNPARSABLE' else a for a in args]
+    proc = _start('--ros-args', *args)
+    assert proc.returncode == 1
+    lines = (proc.stdout + proc.stderr).strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith('[ERROR] [contact_state_estimator]: cannot start: ') and message in lines[0], lines
+
+
+def test_a_fifo_as_task_file_fails_at_once_instead_of_hanging(tmp_path):
+    fifo = tmp_path / 'task.yaml'
+    os.mkfifo(fifo)
+    proc = _start('--ros-args', '-p', f'task_file:={fifo}', timeout=30)
+    assert proc.returncode == 1
+    assert 'it is a FIFO, not a regular file' in proc.stderr

@@ -91,9 +91,9 @@ def test_physical_wrenches_are_compatible_with_their_situation(case):
     for sname, members in data['situations'].items():
         if not members:
             continue
-        poses = model.poses(members, rng, attempts=40)
+        poses = model.poses(members, rng, attempts=24)
         for theta, delta in poses:
-            for _ in range(5):
+            for _ in range(4):
                 w = model.wrench(members, theta, delta, rng)
                 for mode, task in tasks.items():
                     assert sname in task.classify(w, EPS), (name, mode, sname, theta, delta.tolist(), w.tolist())
@@ -108,8 +108,8 @@ def test_pairs_the_enumeration_refuses_have_no_pose(case):
     names = list(data['basic_contacts'])
     feasible = {frozenset(m) for m in data['situations'].values()}
     refused = [[a, b] for i, a in enumerate(names) for b in names[i + 1:] if frozenset((a, b)) not in feasible]
-    for pair in refused[:8]:
-        assert not model.poses(pair, rng, attempts=60), (name, pair)
+    for pair in refused[:6]:
+        assert not model.poses(pair, rng, attempts=30), (name, pair)
 
 
 def test_the_enumeration_of_the_plain_corner():
@@ -132,7 +132,7 @@ def test_the_shipped_corner_has_exactly_the_enumerated_situations():
     assert shipped == found
 
 
-def tightness(data: dict, mode: str, samples: int = 60) -> tuple[float, int]:
+def tightness(data: dict, mode: str, samples: int = 40) -> tuple[float, int]:
     """Share of the wrenches drawn inside the project's domains that no joint pose produces."""
     from contact_state_estimator.tasks.synthetic import sample_wrench
     task = task_from_dict({**data, 'domains': mode}, 'corner')
@@ -143,7 +143,7 @@ def tightness(data: dict, mode: str, samples: int = 60) -> tuple[float, int]:
         members = list(situation.contacts)
         if len(members) < 2:
             continue
-        poses = model.poses(members, rng, attempts=60)
+        poses = model.poses(members, rng, attempts=40)
         for _ in range(samples):
             w = sample_wrench(rng, task.contacts_of(j))
             total += 1

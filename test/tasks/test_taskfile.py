@@ -1,36 +1,10 @@
 """Every way a task file can be wrong gives a TaskError naming file, key and value."""
 
-from pathlib import Path
-import textwrap
-
 import pytest
+from task_files import GOOD, write
 
 from contact_state_estimator import TaskError, load_task
 from contact_state_estimator.tasks.taskfile import MAX_FILE_BYTES
-
-GOOD = textwrap.dedent('''\
-    task: t
-    frame_id: block
-    basic_contacts:
-      a:
-        region: [[0, 0], [1, 0], [1, 1]]
-        normal: 1.5
-        friction: 0.2
-        normal_uncertainty: 0.01
-      b:
-        region: [[2, 0]]
-        normal: 0
-    situations:
-      free: []
-      one: [a]
-      two: [a, b]
-    ''')
-
-
-def write(tmp_path: Path, text: str) -> Path:
-    path = tmp_path / 'task.yaml'
-    path.write_text(text)
-    return path
 
 
 def test_good_file_loads(tmp_path):

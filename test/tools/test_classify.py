@@ -29,7 +29,8 @@ def test_classifies_the_example_like_the_library(capsys):
     lines = [json.loads(line) for line in out.splitlines()]
     task = load_task(TASK)
     rows = EXAMPLE.read_text().splitlines()[1:]
-    assert len(lines) == len(rows) == 57
+    n = 3 * len(task.situations)   # three samples per situation
+    assert len(lines) == len(rows) == n
     eps = [float(e) for e in EPS]
     for row, got in zip(rows, lines):
         _, fx, fy, tau, label = row.split(',')
@@ -38,8 +39,8 @@ def test_classifies_the_example_like_the_library(capsys):
         assert got['minimal'] == task.minimal(expected)
         assert got['uninformative'] is all(abs(float(v)) <= e for v, e in zip((fx, fy, tau), eps))
         assert label in got['compatible']
-    assert '57 rows, 57 classified, 0 skipped' in err
-    assert 'label among the compatible situations: 57/57' in err
+    assert f'{n} rows, {n} classified, 0 skipped' in err
+    assert f'label among the compatible situations: {n}/{n}' in err
 
 
 def test_reads_stdin_and_writes_a_file_with_nulls_for_bad_rows(capsys, monkeypatch, tmp_path):

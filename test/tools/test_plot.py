@@ -5,6 +5,7 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
+from contact_state_estimator.tasks.taskfile import load_task
 from contact_state_estimator.tools.plot import main, render
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -14,7 +15,7 @@ EXPLICIT = str(ROOT / 'config' / 'tasks' / 'block_in_corner_explicit.yaml')
 
 def test_geometric_task_has_parts_panel_and_two_sheets_per_situation(tmp_path):
     out = tmp_path / 'all.png'
-    assert render(GEOMETRIC, str(out)) == 1 + 2 * 19
+    assert render(GEOMETRIC, str(out)) == 1 + 2 * len(load_task(GEOMETRIC).situations)
     height, width, _ = matplotlib.image.imread(out).shape
     assert width > 800 and height > 2000
 
