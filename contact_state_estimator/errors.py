@@ -1,4 +1,4 @@
-"""The one exception a user of the library needs to catch."""
+"""The exceptions a user of the library catches, and how their messages show values."""
 
 
 class TaskError(ValueError):
@@ -15,3 +15,16 @@ class BagError(ValueError):
 
 class InputError(ValueError):
     """An input file (CSV, labels, ...) that cannot be used, with a message naming it, the line and why."""
+
+
+#: Longest rendering of a value inside an error message.
+SHOWN_MAX = 120
+
+
+def shown(value: object) -> str:
+    """``value`` as an error message shows it: numpy scalars and arrays as plain Python, long texts cut."""
+    item = getattr(value, 'tolist', None)   # numpy scalars and arrays; array('d') too
+    if callable(item) and type(value).__module__ in ('numpy', 'array'):
+        value = item()
+    text = repr(value)
+    return text if len(text) <= SHOWN_MAX else f'{text[:SHOWN_MAX]}... ({len(text)} characters)'

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import math
 from typing import Any, Mapping, Sequence
 
+from ..errors import shown
 from .sensor import PLANES
 
 #: Largest accepted epsilon component (a sanity bound).
@@ -129,12 +130,12 @@ def _is_sequence(value: object) -> bool:
 
 def _check_number(spec: ParameterSpec, value: float, what: str) -> str:
     if not math.isfinite(value):
-        return f'{what} must be finite, got {value!r}'
+        return f'{what} must be finite, got {shown(value)}'
     low, high = spec.minimum, spec.maximum
     if low is not None and (value <= low if spec.minimum_exclusive else value < low):
-        return f'{what} must be {">" if spec.minimum_exclusive else ">="} {low:g}, got {value!r}'
+        return f'{what} must be {">" if spec.minimum_exclusive else ">="} {low:g}, got {shown(value)}'
     if high is not None and value > high:
-        return f'{what} must be <= {high:g}, got {value!r}'
+        return f'{what} must be <= {high:g}, got {shown(value)}'
     return ''
 
 
@@ -146,40 +147,30 @@ def validate_value(name: str, value: object) -> str:
     kind = spec.kind
     if spec.choices:
         ok = value in spec.choices and not isinstance(value, bool) and type(value) is not float
-        return '' if ok else f'{name} must be one of {", ".join(map(str, spec.choices))}, got {value!r}'
+        return '' if ok else f'{name} must be one of {", ".join(map(str, spec.choices))}, got {shown(value)}'
     if kind == 'string':
-        return '' if isinstance(value, str) else f'{name} must be a string, got {value!r}'
+        return '' if isinstance(value, str) else f'{name} must be a string, got {shown(value)}'
     if kind == 'bool':
-        return '' if isinstance(value, bool) else f'{name} must be true or false, got {value!r}'
+        return '' if isinstance(value, bool) else f'{name} must be true or false, got {shown(value)}'
     if kind == 'integer':
         if not isinstance(value, int) or isinstance(value, bool):
-            return f'{name} must be an integer, got {value!r}'
+            return f'{name} must be an integer, got {shown(value)}'
         return _check_number(spec, float(value), name)
     if kind == 'double':
         if not _is_number(value):
-            return f'{name} must be a number, got {value!r}'
+            return f'{name} must be a number, got {shown(value)}'
         return _check_number(spec, float(value), name)   # type: ignore[arg-type]
     # double_array
     if not _is_sequence(value) or (spec.length is not None and len(value) != spec.length):  # type: ignore[arg-type]
-        return f'{name} must be a list of {spec.length} numbers, got {_shown(value)}'
+        return f'{name} must be a list of {spec.length} numbers, got {shown(value)}'
     items = list(value)   # type: ignore[call-overload]
     if not all(_is_number(v) for v in items):
-        return f'{name} must be a list of {spec.length} numbers, got {_shown(value)}'
+        return f'{name} must be a list of {spec.length} numbers, got {shown(value)}'
     for i, v in enumerate(items):
         reason = _check_number(spec, float(v), f'{name}[{i}]')
         if reason:
             return reason
     return ''
-
-
-def _shown(value: object) -> str:
-    """``value`` for a message: arrays as lists."""
-    if _is_sequence(value):
-        try:
-            return repr(list(value))   # type: ignore[call-overload]
-        except TypeError:
-            pass
-    return repr(value)
 
 
 def as_floats(value: Sequence[float]) -> tuple[float, ...]:

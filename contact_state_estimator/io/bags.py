@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+import sys
 from types import TracebackType
 from typing import Any, Iterator
 
@@ -76,6 +77,8 @@ class WrenchBag:
         self.requested = topic
         self.accept_partial = accept_partial
         self.read = 0   #: messages read so far
+        self.undecodable = 0   #: messages skipped (with accept_partial) because they do not decode
+        self.first_undecodable = ''
         if not self.path.exists():
             raise BagError(f'{self.path}: no such bag')
         if not self.path.is_dir() and not self.path.is_file():
@@ -181,8 +184,13 @@ class WrenchBag:
                 row = (int(timestamp), int(msg.header.stamp.sec), int(msg.header.stamp.nanosec),
                        str(msg.header.frame_id), values)
             except Exception as exc:  # noqa: BLE001 - whatever the payload is, it is not a WrenchStamped
-                raise BagError(f'{self.path}: message {index} on {self.topic!r} cannot be decoded as '
-                               f'{WRENCH}: {_reason(exc)}') from None
+                text = f'message {index} on {self.topic!r} cannot be decoded as {WRENCH}: {_reason(exc)}'
+                if not self.accept_partial:
+                    raise BagError(f'{self.path}: {text}; pass --accept-partial to skip such messages') from None
+                self.undecodable += 1
+                self.first_undecodable = self.first_undecodable or text
+                index += 1
+                continue
             rows.append(row)
             index += 1
             self.read = index
@@ -196,19 +204,21 @@ class WrenchBag:
     def _check_count(self, read: int) -> None:
         """Fewer messages than the bag declares is lost data: an error, or a loud warning if accepted."""
         declared = self.count
+        if self.undecodable:
+            print(f'warning: {self.path}: skipped {self.undecodable} message(s) that do not decode, the '
+                  f'first: {self.first_undecodable}', file=sys.stderr)
         if read == declared:
             return
         text = (f'{self.path}: read {read} of the {declared} messages the bag declares on {self.topic!r} '
                 '(corrupt or truncated?)')
         if not self.accept_partial:
             raise BagError(text + '; pass --accept-partial to use what could be read')
-        import sys  # noqa: PLC0415
         print(f'warning: {text}; using what could be read', file=sys.stderr)
 
 
 def _reason(exc: BaseException) -> str:
     """An exception as one short line, with its kind when its text alone says little."""
-    text = str(exc).splitlines()[0] if str(exc) else ''
+    text = str(exc).splitlines()[0].rstrip('.') if str(exc) else ''
     return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
 
 

@@ -28,7 +28,10 @@ def resolve_task_file(name: str) -> Path:
     """An absolute path, or one relative to the working directory, or to an installed config/tasks."""
     if not name:
         raise TaskError('task_file: no task file given (set the task_file parameter)')
-    path = Path(name).expanduser()
+    try:
+        path = Path(name).expanduser()
+    except RuntimeError:   # '~someone' for a user that does not exist, or no home directory
+        raise TaskError(f'task_file: {name!r}: cannot expand ~ (no such user or no home directory)') from None
     if path.is_absolute() or path.exists():
         return path
     for folder in task_search_dirs():

@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from ..engines.paper import Kernel
 from ..engines.separating_axis import SeparatingAxisKernel
-from ..errors import TaskError
+from ..errors import TaskError, shown
 from ..geometry.cones import BoolArray, FloatArray
 from ..geometry.contact import BasicContact
 from ..geometry.domains import Domain, Key, build_domains
@@ -68,12 +68,12 @@ def validate_epsilon(eps: ArrayLike, what: str = 'epsilon') -> FloatArray:
     try:
         values = np.array(eps, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {eps!r}') from None
+        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {shown(eps)}') from None
     if values.shape != (3,):
-        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {eps!r}')
+        raise TaskError(f'{what}: expected 3 numbers (ex, ey, et), got {shown(eps)}')
     for axis, value in zip(('ex', 'ey', 'et'), values):
         if not math.isfinite(value) or value < 0:
-            raise TaskError(f'{what}: {axis} must be finite and >= 0, got {value!r}')
+            raise TaskError(f'{what}: {axis} must be finite and >= 0, got {shown(value)}')
     return values
 
 

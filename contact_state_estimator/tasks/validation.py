@@ -8,12 +8,14 @@ from typing import Any, NoReturn
 import numpy as np
 from shapely.geometry import Polygon
 
-from ..errors import TaskError
+from ..errors import TaskError, shown
 
 #: Coordinates are in metres and must lie within +-this (a part larger than 2 km is a unit mistake).
 COORDINATE_MAX = 1e3
 #: Angles (rad) must lie within +-this: 90 is surely degrees.
 ANGLE_MAX = 4 * math.pi
+#: Longest task, contact or situation name.
+NAME_MAX = 200
 #: Points closer than this (m) are one point (a region or polygon may not repeat one).
 POINT_TOL = 1e-12
 
@@ -26,8 +28,9 @@ class Where:
 
     def fail(self, path: str, what: str, value: Any = None, show: bool = True) -> NoReturn:
         """Raise TaskError: file, key path, what is wrong, and the value."""
-        shown = f' (got {value!r})' if show else ''
-        raise TaskError(f'{self.source}: {path}: {what}{shown}')
+        text = f' (got {shown(value)})' if show else ''
+        path = path if path.isprintable() else repr(path)   # a key with a line break stays on one line
+        raise TaskError(f'{self.source}: {path}: {what}{text}')
 
     def mapping(self, value: Any, path: str) -> dict[Any, Any]:
         """``value`` if it is a mapping."""
@@ -48,6 +51,9 @@ class Where:
         """``value`` if it is a non-empty string."""
         if not isinstance(value, str) or not value.strip():
             self.fail(path, 'expected a non-empty name', value)
+        if not value.isprintable() or len(value) > NAME_MAX:
+            self.fail(path, f'a name must be printable text (no line breaks or tabs) of at most {NAME_MAX} '
+                      'characters', value)
         return value
 
     def number(self, value: Any, path: str, minimum: float | None = None,

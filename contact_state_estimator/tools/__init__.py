@@ -2,19 +2,80 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 import sys
 from typing import Callable
 
 from ..errors import BagError, InputError, TaskError
 
+#: Exit codes: bad input (a file, key or value, named on standard error) ...
+BAD_INPUT = 2
+#: ... interrupted by SIGINT (128 + 2, as a shell reports it) ...
+INTERRUPTED = 130
+#: ... and the reader of standard output went away (128 + SIGPIPE).
+BROKEN_PIPE = 141
+
+#: The help of every bag tool's ``--accept-partial``.
+ACCEPT_PARTIAL = ('use what can be read of a corrupt or truncated bag (skipping messages that do not decode), '
+                  'with a warning that says how much is missing; without it such a bag is an error')
+
+
+#: Picture formats the tools write (matplotlib picks the format from the suffix).
+PICTURE_SUFFIXES = ('.png', '.pdf', '.svg')
+
+
+def check_output_path(path: str, option: str) -> Path:
+    """``path`` if its folder exists (checked before the work that fills it), else InputError."""
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise InputError(f'{option}: {path}: no such directory {str(folder)!r}')
+    if Path(path).is_dir():
+        raise InputError(f'{option}: {path} is a directory')
+    return Path(path)
+
+
+def check_picture_path(path: str, option: str) -> Path:
+    """``path`` if it ends in a picture suffix we write and its folder exists, else InputError."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in PICTURE_SUFFIXES:
+        raise InputError(f'{option}: {path!r}: unknown picture format {suffix or "(no suffix)"!r}; use '
+                         + ', '.join(PICTURE_SUFFIXES))
+    return check_output_path(path, option)
+
+
+def _quiet_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):   # no real file descriptor (a test's capture): nothing to protect
+        pass
+
 
 def exit_code(action: Callable[[], int]) -> int:
-    """Run a tool's ``action``; a bad task, bag or file prints ``error: ...`` and gives 2."""
+    """Run a tool's ``action`` and turn the ways it can fail into an exit code and one line.
+
+    A bad task, bag, file or value prints ``error: ...`` and gives 2; SIGINT
+    gives 130 without a traceback; a closed pipe on standard output (``| head``)
+    ends quietly with 141.
+    """
     try:
-        return action()
+        code = action()
+        sys.stdout.flush()   # a full disk or closed pipe on standard output shows here, not at exit
+        return code
     except (BagError, InputError, TaskError) as exc:
         print(f'error: {exc}', file=sys.stderr)
-        return 2
+        return BAD_INPUT
+    except BrokenPipeError:
+        _quiet_stdout()
+        return BROKEN_PIPE
+    except KeyboardInterrupt:
+        print('interrupted', file=sys.stderr)
+        return INTERRUPTED
     except OSError as exc:
-        print(f'error: {exc.filename}: {exc.strerror}', file=sys.stderr)
-        return 2
+        what = exc.strerror or str(exc) or type(exc).__name__
+        where = exc.filename if exc.filename is not None else 'standard output or input'
+        print(f'error: {where}: {what}', file=sys.stderr)
+        return BAD_INPUT

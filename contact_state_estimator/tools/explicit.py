@@ -9,6 +9,7 @@ from typing import Any, Sequence
 
 import yaml
 
+from ..io.textfiles import write_text
 from ..tasks.geometric import explicit_from_geometric
 from ..tasks.taskfile import parse_yaml, read_text, task_from_dict
 from ..tasks.validation import Where
@@ -40,7 +41,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     def run() -> int:
         text = explicit_text(args.task)
         if args.output:
-            Path(args.output).write_text(text, encoding='utf-8')
+            write_text(args.output, text, 'explicit task file')
         else:
             sys.stdout.write(text)
         return 0

@@ -30,7 +30,7 @@ from ..tasks.geometric import MOVING
 from ..tasks.task import Task, validate_epsilon
 from ..tasks.taskfile import load_task, parse_yaml, read_text
 from ..tasks.validation import Where, parse_polygon
-from . import exit_code
+from . import check_picture_path, exit_code
 
 SHEETS = (1, -1)
 
@@ -196,6 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if (args.wrench is None) != (args.epsilon is None):
         parser.error('--wrench and --epsilon go together')
     def run() -> int:
+        check_picture_path(args.output, '--output')
         panels = render(args.task, args.output, args.wrench, args.epsilon, args.situations)
         print(f'wrote {args.output} ({panels} panels)')
         return 0

@@ -19,14 +19,17 @@ from typing import IO, Any, Sequence, TextIO
 import numpy as np
 from tqdm import tqdm
 
-from ..errors import TaskError
+from ..errors import InputError, TaskError
 from ..estimation.estimator import OK, STATUS_NAMES, Estimator, build_config
 from ..io.bags import WrenchBag, WrenchChunk
 from ..io.paramsfile import load_params_file
-from . import exit_code
+from ..io.textfiles import open_output
+from . import ACCEPT_PARTIAL, check_output_path, check_picture_path, exit_code
 from .timeline import Timeline
 
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
+#: Publish mode: the accepted speed factors (a factor of 1e-300 would sleep for ever).
+RATE_MIN, RATE_MAX = 1e-3, 1e3
 #: Publish mode: seconds to wait after a subscriber appears, for discovery to finish on its side.
 SETTLE = 0.5
 
@@ -151,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--task', help='task YAML file (overrides task_file from --params-file)')
     parser.add_argument('--params-file', help='ROS params file for the node (epsilon, sensor_pose, ...)')
     parser.add_argument('--topic', help='WrenchStamped topic (needed when the bag has several)')
+    parser.add_argument('--accept-partial', action='store_true', help=ACCEPT_PARTIAL)
     parser.add_argument('--output', help='per-sample results: OUT.csv or OUT.jsonl')
     parser.add_argument('--plot', help='timeline PNG: situations against time')
     parser.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
@@ -165,12 +169,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_topic(name: str) -> str:
+    """``name`` if it is a valid ROS topic name, else InputError with rclpy's reason."""
+    from rclpy.exceptions import InvalidTopicNameException  # noqa: PLC0415 - only publish mode needs ROS
+    from rclpy.validate_topic_name import validate_topic_name  # noqa: PLC0415
+
+    try:
+        validate_topic_name(name)
+    except InvalidTopicNameException as exc:
+        reason = str(exc).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
+        raise InputError(f'--publish: {name!r} is not a valid topic name: {reason}') from None
+    return name
+
+
 def run(args: argparse.Namespace) -> int:
-    """The tool, from parsed arguments; raises BagError or TaskError."""
+    """The tool, from parsed arguments; raises BagError, InputError or TaskError."""
     if args.publish is not None:
-        if args.rate <= 0:
-            raise TaskError(f'--rate must be > 0, got {args.rate}')
-        with WrenchBag(args.bag, args.topic) as bag:
+        if not (RATE_MIN <= args.rate <= RATE_MAX):   # also refuses nan
+            raise InputError(f'--rate must be between {RATE_MIN:g} and {RATE_MAX:g} (a speed factor), '
+                             f'got {args.rate:g}')
+        if not (0 <= args.wait <= 3600):
+            raise InputError(f'--wait must be between 0 and 3600 s, got {args.wait:g}')
+        check_topic(args.publish)
+        with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
             return publish(bag, args.publish, None if args.as_fast_as_possible else args.rate, args.wait,
                            sys.stdout)
     values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
@@ -181,16 +202,18 @@ def run(args: argparse.Namespace) -> int:
     estimator = Estimator(build_config(values))
     suffix = Path(args.output).suffix if args.output else ''
     if args.output and suffix not in OUTPUT_SUFFIXES:
-        raise TaskError(f'--output: {args.output!r} must end in .csv or .jsonl')
+        raise InputError(f'--output: {args.output!r} must end in .csv or .jsonl')
+    if args.plot:
+        check_picture_path(args.plot, '--plot')   # before the work, not after it
+    if args.output:
+        check_output_path(args.output, '--output')
     timeline = Timeline(estimator.config.task.situation_names) if args.plot else None
-    with WrenchBag(args.bag, args.topic) as bag:
-        handle = open(args.output, 'w', newline='', encoding='utf-8') if args.output else None
-        try:
-            writer = _Writer(handle, suffix) if handle else None
-            summary = replay(bag, estimator, writer, timeline, args.progress)
-        finally:
-            if handle:
-                handle.close()
+    with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
+        if args.output:
+            with open_output(args.output, 'per-sample results', newline='') as handle:
+                summary = replay(bag, estimator, _Writer(handle, suffix), timeline, args.progress)
+        else:
+            summary = replay(bag, estimator, None, timeline, args.progress)
         topic = bag.topic
     if timeline is not None:
         timeline.plot(args.plot, f'{Path(args.bag).name} {topic}: {estimator.config.task.name}')

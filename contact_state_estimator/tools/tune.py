@@ -29,7 +29,7 @@ from ..geometry.cones import FloatArray
 from ..io.bags import WrenchBag
 from ..io.paramsfile import load_params_file
 from ..io.textfiles import csv_records, open_text, write_text
-from . import exit_code
+from . import ACCEPT_PARTIAL, check_picture_path, exit_code
 
 #: The time base of bags, everywhere in the tools: the timeline, estimate windows, sweep labels.
 BAG_TIME_BASE = "the first message's header stamp (log-time order)"
@@ -88,12 +88,12 @@ def read_csv_recording(source: str, sensor: SensorModel) -> Recording:
     return _sorted(data[:, 0], force, torque, base)
 
 
-def read_recording(source: str, topic: str | None, sensor: SensorModel) -> Recording:
+def read_recording(source: str, topic: str | None, sensor: SensorModel, accept_partial: bool = False) -> Recording:
     """A bag's or a CSV's readings; bag times are header stamps."""
     if Path(source).suffix.lower() == '.csv':
         return read_csv_recording(source, sensor)
     times, forces, torques = [], [], []
-    with WrenchBag(source, topic) as bag:
+    with WrenchBag(source, topic, accept_partial=accept_partial) as bag:
         for chunk in bag.chunks():
             times.append(chunk.stamp)
             forces.append(chunk.force)
@@ -122,7 +122,7 @@ def estimate(args: argparse.Namespace, out: TextIO) -> int:
         raise TaskError(f'--quantile must be in (0, 1], got {args.quantile}')
     if not math.isfinite(args.margin) or args.margin <= 0:
         raise TaskError(f'--margin must be finite and > 0, got {args.margin}')
-    rec = read_recording(args.source, args.topic, sensor)
+    rec = read_recording(args.source, args.topic, sensor, args.accept_partial)
     finite = np.isfinite(rec.force).all(axis=1) & np.isfinite(rec.torque).all(axis=1)
     start = args.start if args.start is not None else -math.inf
     end = args.end if args.end is not None else math.inf
@@ -301,9 +301,16 @@ def sweep(args: argparse.Namespace, out: TextIO) -> int:
     config = build_config(values)
     factors = sorted(set(args.factors))
     if any(not math.isfinite(f) or f <= 0 for f in factors):
-        raise TaskError(f'--factors must be finite and > 0, got {args.factors}')
+        raise TaskError(f'--factors must be finite and > 0, got {" ".join(f"{f:g}" for f in args.factors)}')
+    for f in factors:   # every epsilon the sweep tries (and may recommend) must be one the node accepts
+        for axis, base in zip(('fx', 'fy', 'tau'), config.eps):
+            reason = validate_value(f'epsilon.{axis}', f * base)
+            if reason:
+                raise TaskError(f'--factors: factor {f:g} gives {reason}')
+    if args.plot:
+        check_picture_path(args.plot, '--plot')
     labels = read_labels(args.labels, config.task.situation_names)
-    with WrenchBag(args.bag, args.topic) as bag:
+    with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
         rows = sweep_bag(bag, config, labels, factors)
     print(f'{"factor":>8} {"eps fx":>10} {"eps fy":>10} {"eps tau":>10} {"samples":>8} {"misses":>7} '
           f'{"miss rate":>10} {"ambiguity":>10}', file=out)
@@ -332,6 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument('source', help='bag, or CSV with fx,fy,tau (sensor axes, sign applied) or the six raw '
                      'columns force_x..torque_z, and an optional t (seconds)')
     est.add_argument('--topic', help='WrenchStamped topic of the bag')
+    est.add_argument('--accept-partial', action='store_true', help=ACCEPT_PARTIAL)
     est.add_argument('--params-file', help='params file giving plane, reaction_sign (and epsilon, checked '
                      'against the spread)')
     est.add_argument('--plane', help='xy, yz or zx (default from the params file, else xy)')
@@ -351,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--task', help='task YAML file (overrides task_file from --params-file)')
     sw.add_argument('--params-file', help='ROS params file for the node (epsilon, sensor_pose, ...)')
     sw.add_argument('--topic', help='WrenchStamped topic of the bag')
+    sw.add_argument('--accept-partial', action='store_true', help=ACCEPT_PARTIAL)
     sw.add_argument('--factors', type=float, nargs='+',
                     default=[0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0], help='epsilon scale factors')
     sw.add_argument('--plot', help='PNG of miss rate and ambiguity against the factor')
