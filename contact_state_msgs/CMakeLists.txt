@@ -7,6 +7,7 @@ find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/ContactEstimate.msg"
   "msg/ContactSituations.msg"
   "msg/SituationDescription.msg"
   "msg/TaskDescription.msg"

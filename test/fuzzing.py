@@ -1,7 +1,8 @@
 """Shared set-up of the property-based fuzz tests: example counts, a time bound, counted outcomes.
 
 ``FUZZ_EXAMPLES=N`` scales every fuzz test's number of examples by N/100
-(default 100: the counts written in each test), for a longer run by hand.
+(default 100: the counts written in each test), for a longer run by hand;
+``FUZZ_RANDOM=1`` draws fresh inputs (by default every run tries the same).
 Run with ``-s`` to see how many inputs each test tried and how they ended.
 """
 
@@ -16,6 +17,8 @@ from typing import Any, Callable
 from hypothesis import HealthCheck, settings
 
 SCALE = int(os.environ.get('FUZZ_EXAMPLES', '100')) / 100
+#: ``FUZZ_RANDOM=1``: fresh random inputs each run; by default the inputs are the same every run (CI).
+RANDOM = os.environ.get('FUZZ_RANDOM', '') not in ('', '0')
 #: Longest any one input may take, in seconds.
 TIME_BOUND = 10.0
 #: Most the process's peak memory may grow over a whole fuzz test, in MiB.
@@ -24,7 +27,7 @@ MEMORY_BOUND_MIB = 500
 
 def fuzz_settings(examples: int) -> Any:
     """Hypothesis settings for a fuzz test of ``examples`` inputs (scaled), no per-example deadline."""
-    return settings(max_examples=max(1, int(examples * SCALE)), deadline=None,
+    return settings(max_examples=max(1, int(examples * SCALE)), deadline=None, derandomize=not RANDOM,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture])
 

@@ -2,7 +2,8 @@
 
 - ``every_sample``: every classified sample, ``samples = 1``.
 - ``on_change``: a result stands for a run of consecutive classified inputs
-  with the same compatible set, and carries the latest input of the run
+  with the same compatible set (and, with tracking, the same estimate and
+  fused set), and carries the latest input of the run
   (its header, wrench, minimal set).  When the set changes, the pending run
   of the old set is closed first (if it has unpublished inputs), then the
   first input of the new set is published at once, so a change is never
@@ -14,6 +15,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -56,8 +58,12 @@ class OutputPolicy:
             return [Emission(0, count)]
         return []
 
-    def choose(self, ok: BoolArray, compatible: BoolArray, now: float) -> tuple[list[Emission], int]:
+    def choose(self, ok: BoolArray, compatible: BoolArray, now: float,
+               extra: Sequence[bytes] | None = None) -> tuple[list[Emission], int]:
         """Emissions for the classified rows (``ok``) of one batch, in order.
+
+        ``extra``: per row, more of what makes a run (the tracker's estimate and fused set): a
+        run then ends when the compatible set or this changes.
 
         Also returns the row the caller must hold (the run's latest
         unpublished input, published later as row -1), or -1 to keep the
@@ -69,7 +75,8 @@ class OutputPolicy:
         out: list[Emission] = []
         last_row = -1   # the latest unpublished row of this batch, if the run has one here
         for i in rows:
-            for emission in self.step(compatible[i].tobytes(), now):
+            key = compatible[i].tobytes() if extra is None else compatible[i].tobytes() + extra[int(i)]
+            for emission in self.step(key, now):
                 out.append(Emission(int(i), emission.samples) if emission.row == 0 else
                            Emission(last_row, emission.samples))
             last_row = int(i) if self._pending else -1

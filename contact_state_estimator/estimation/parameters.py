@@ -114,6 +114,22 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   1, 100_000, read_only=True),
     ParameterSpec('tare.timeout', 5.0, 'Seconds ~/tare waits for its samples before it gives up', 's',
                   0.0, 3600.0, True),
+    ParameterSpec('pose_uncertainty.position', 0.001, 'Bound on the error of the measured position of the '
+                  'moving part (topic pose), on its length', 'm', 0.0, 1.0),
+    ParameterSpec('pose_uncertainty.orientation', 0.01, 'Bound on the error of the measured orientation of '
+                  'the moving part', 'rad', 0.0, 0.5),
+    ParameterSpec('pose_timeout', 0.1, 'A pose older (or newer) than this at a sample, by header stamps, is '
+                  'not used for it: configuration then does not filter', 's', 0.0, 3600.0, True),
+    ParameterSpec('tracking.enabled', True, 'Track the current situation over time and publish '
+                  'contact_estimate'),
+    ParameterSpec('tracking.mean_dwell', 0.5, 'Expected time in one situation: the chance of staying '
+                  'between samples dt apart is exp(-dt / mean_dwell)', 's', 0.0, 3600.0, True),
+    ParameterSpec('tracking.leak', 0.01, 'Likelihood of a situation that is not in the fused compatible '
+                  'set (1 for those that are): small, but not so small that one outlier removes the true '
+                  'state', '', 0.0, 1.0, True),
+    ParameterSpec('tracking.contact_penalty', 0.99, 'Prior factor per contact, and per contact and '
+                  'millisecond of input in the likelihood: ties between a situation and its supersets drift '
+                  'to the one with fewer contacts', '', 0.0, 1.0, True),
 )
 SPECS: dict[str, ParameterSpec] = {p.name: p for p in PARAMETERS}
 DEFAULTS: dict[str, Any] = {p.name: p.default for p in PARAMETERS}

@@ -55,6 +55,9 @@ class Statistics:
     errors: int = 0          #: exceptions while handling messages
     published: int = 0
     wakeups: int = 0
+    poses: int = 0           #: poses received and solved
+    bad_poses: int = 0       #: poses with NaN/inf or a zero quaternion
+    pose_time: Timing = field(default_factory=Timing)   #: configuration test per pose
     time_total: Timing = field(default_factory=Timing)
     time_window: Timing = field(default_factory=Timing)
     window_count: int = 0
@@ -102,6 +105,17 @@ class Statistics:
             self.window_count += n
             self.malformed += n
 
+    def count_bad_pose(self) -> None:
+        """A pose that could not be used."""
+        with self.lock:
+            self.bad_poses += 1
+
+    def record_pose(self, seconds: float) -> None:
+        """A pose and the time its configuration test took."""
+        with self.lock:
+            self.poses += 1
+            self.pose_time.add(1, seconds)
+
     def count_error(self, n: int = 1) -> None:
         """Messages lost to an exception."""
         with self.lock:
@@ -134,6 +148,10 @@ class Statistics:
                 ('classification time max, last period (us)', f'{window.maximum * 1e6:.1f}'),
                 ('classification time mean, since start (us)', f'{self.time_total.mean * 1e6:.1f}'),
                 ('classification time max, since start (us)', f'{self.time_total.maximum * 1e6:.1f}'),
+                ('poses received', str(self.poses)),
+                ('poses skipped (not finite)', str(self.bad_poses)),
+                ('configuration test per pose, mean (ms)', f'{self.pose_time.mean * 1e3:.2f}'),
+                ('configuration test per pose, max (ms)', f'{self.pose_time.maximum * 1e3:.2f}'),
             ]
             skipped, empty, classified = self.skipped, self.empty, self.classified
         ex, ey, et = config.eps

@@ -239,3 +239,61 @@ _WRENCH = struct.Struct('<3d')
 def with_samples(samples: int) -> bytes:
     """The last field of a ContactSituations: ``samples``."""
     return _UINT32.pack(samples)
+
+
+class EstimateEncoder:
+    """Serialises ``ContactEstimate`` for one task, little-endian XCDR1.
+
+    :meth:`encode_prefix` gives the message up to its last field; :meth:`finish` appends
+    ``samples`` (padded: the field before it is a string of any length).
+    """
+
+    def __init__(self, task: str, names: Sequence[str]) -> None:
+        self._task = _string(task)
+        self._names = [_string(n) for n in names]
+        self._frames = SituationsEncoder(task, names)   # its bounded frame cache
+
+    def encode_prefix(self, sec: int, nanosec: int, frame_id: str, estimate: int, probability: float,
+                      posterior: Sequence[float], time_in_estimate: float, fused: Sequence[int],
+                      configuration_used: bool, note: str) -> bytes:
+        """Everything but ``samples``; ``estimate`` and ``fused`` are situation indices."""
+        parts = [HEADER_LE, _STAMP.pack(sec, nanosec)]
+        position = 8
+        for chunk in (self._frames._frame(frame_id), self._task, self._names[estimate]):
+            pad = _pad(position, 4)
+            parts.append(b'\x00' * pad + chunk)
+            position += pad + len(chunk)
+        pad = _pad(position, 8)
+        parts.append(b'\x00' * pad + _DOUBLE.pack(probability))
+        position += pad + 8
+        pad = _pad(position, 4)
+        parts.append(b'\x00' * pad + _UINT32.pack(len(posterior)))
+        position += pad + 4
+        if len(posterior):
+            pad = _pad(position, 8)
+            parts.append(b'\x00' * pad + struct.pack(f'<{len(posterior)}d', *posterior))
+            position += pad + 8 * len(posterior)
+        pad = _pad(position, 8)
+        parts.append(b'\x00' * pad + _DOUBLE.pack(time_in_estimate))
+        position += pad + 8
+        parts.append(_UINT32.pack(len(fused)))   # 8-aligned after a double
+        position += 4
+        for index in fused:
+            chunk = self._names[index]
+            pad = _pad(position, 4)
+            parts.append(b'\x00' * pad + chunk)
+            position += pad + len(chunk)
+        parts.append(b'\x01' if configuration_used else b'\x00')
+        position += 1
+        chunk = _string(note)
+        pad = _pad(position, 4)
+        parts.append(b'\x00' * pad + chunk)
+        return b''.join(parts)
+
+    @staticmethod
+    def finish(prefix: bytes, samples: int) -> bytes:
+        """The whole message: ``prefix`` and the ``samples`` field, aligned."""
+        return prefix + b'\x00' * _pad(len(prefix) - 4, 4) + _UINT32.pack(samples)
+
+
+_DOUBLE = struct.Struct('<d')

@@ -19,7 +19,7 @@ import time
 from typing import Any, Iterator
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
@@ -29,7 +29,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
 
-from contact_state_msgs.msg import ContactSituations, TaskDescription
+from contact_state_msgs.msg import ContactEstimate, ContactSituations, TaskDescription
 from contact_state_msgs.srv import Classify
 
 from ..errors import TaskError
@@ -43,11 +43,21 @@ from ..estimation.estimator import (
     build_config,
     checked_epsilon,
 )
+from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
+from ..estimation.poses import planar_pose
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
-from ..io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches, encode_wrench, with_samples
+from ..io.cdr import (
+    CdrError,
+    EstimateEncoder,
+    SituationsEncoder,
+    decode_wrench,
+    decode_wrenches,
+    encode_wrench,
+    with_samples,
+)
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
 
@@ -68,7 +78,12 @@ OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 TASK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 OUTPUT_TOPIC = 'contact_situations'
+ESTIMATE_TOPIC = 'contact_estimate'
 INPUT_TOPIC = 'wrench'
+POSE_TOPIC = 'pose'
+#: Poses: the newest is what counts (one solved at a time); best effort connects to any publisher.
+POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+RESET_SERVICE = '~/reset_tracking'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 TASK_TOPIC = '~/task'
 TARE_SERVICE = '~/tare'
@@ -95,17 +110,31 @@ class _Snapshot:
     estimator: Estimator
     encoder: SituationsEncoder
     policy: OutputPolicy
+    fusion: Fusion
+    estimates: EstimateEncoder
     held: bytes = b''          #: on_change: the run's latest unpublished result, without ``samples``
+    held_estimate: bytes = b''  #: ... and its estimate
+
+    @property
+    def tracking(self) -> bool:
+        """True when the tracker runs (and contact_estimate is published)."""
+        return self.fusion.tracker is not None
 
     @classmethod
-    def of(cls, config: EstimatorConfig) -> _Snapshot:
+    def of(cls, config: EstimatorConfig, previous: _Snapshot | None = None) -> _Snapshot:
         """Build everything, and run made-up samples through it.
 
         The first real sample then finds the per-epsilon matrices, the first
-        cache entries and numpy's first-call set-up done.
+        cache entries and numpy's first-call set-up done.  With ``previous``
+        (same task), the tracker and the latest pose carry over.
         """
         estimator = Estimator(config)
         encoder = SituationsEncoder(config.task.name, estimator.names)
+        fusion = Fusion(config.task, fusion_settings(config.values))
+        if previous is not None:
+            fusion.carry_from(previous.fusion)
+        estimates = EstimateEncoder(config.task.name, estimator.names)
+        estimates.encode_prefix(0, 0, config.frame_id, 0, 1.0, [0.0] * len(estimator.names), 0.0, [0], True, '')
         for values in ([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3:
             _, _, frame, six = decode_wrench(encode_wrench(0, 0, config.frame_id, values))
             s = estimator.sample(six, frame)
@@ -113,7 +142,8 @@ class _Snapshot:
                 encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
         return cls(estimator, encoder,
                    OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
-                                float(config.values.get('output.max_period', DEFAULTS['output.max_period']))))
+                                float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
+                   fusion, estimates)
 
 
 class ContactStateEstimatorNode(Node):
@@ -138,10 +168,13 @@ class ContactStateEstimatorNode(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS)
+        self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS)
         self._task_pub = self.create_publisher(TaskDescription, TASK_TOPIC, TASK_QOS)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.create_service(Trigger, TARE_SERVICE, self._on_tare)
         self.create_service(Classify, CLASSIFY_SERVICE, self._on_classify)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset_tracking)
+        self.create_subscription(PoseStamped, POSE_TOPIC, self._guarded(self._on_pose), POSE_QOS)
         self._timer = self.create_timer(1.0, self._guarded(self.publish_diagnostics))
         self._publish_task()
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
@@ -197,7 +230,7 @@ class ContactStateEstimatorNode(Node):
         if pending is None:
             return
         try:
-            snapshot = _Snapshot.of(pending)   # built here, so the wrench thread never waits for it
+            snapshot = _Snapshot.of(pending, self._snapshot)   # built here: the wrench thread never waits
         except Exception as exc:  # noqa: BLE001 - keep the old configuration working
             self.stats.count_error()
             self.get_logger().error(f'could not apply the new configuration, keeping the old one: {exc!r}')
@@ -255,6 +288,8 @@ class ContactStateEstimatorNode(Node):
         emission = snapshot.policy.flush(time.monotonic())
         if emission is not None and snapshot.held:
             self._output.publish(snapshot.held + with_samples(emission.samples))
+            if snapshot.held_estimate:
+                self._estimate_pub.publish(EstimateEncoder.finish(snapshot.held_estimate, emission.samples))
             self.stats.published += 1
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
@@ -292,17 +327,31 @@ class ContactStateEstimatorNode(Node):
             self._report_sample(s.status, frame, snapshot.estimator)
         if compatible is None or s.minimal is None:
             return
-        emissions = snapshot.policy.step(s.key, time.monotonic())   # compatible.tobytes(): choose()'s key
+        key = s.key
+        if snapshot.tracking:
+            stamp = sec + nanosec * 1e-9
+            fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, stamp)
+            key = key + fused.tobytes() + estimate.to_bytes(4, 'little')   # choose()'s key
+        emissions = snapshot.policy.step(key, time.monotonic())
         if not emissions and not snapshot.policy.pending:
             return
         prefix = snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, s.minimal, s.uninformative,
                                                s.wrench)
+        estimate_prefix = b''
+        if snapshot.tracking:
+            belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
+            estimate_prefix = snapshot.estimates.encode_prefix(
+                sec, nanosec, frame, estimate, float(belief[estimate]), belief.tolist(), time_in,
+                np.flatnonzero(fused).tolist(), used, note)
         for emission in emissions:
             head = prefix if emission.row == 0 else snapshot.held
             self._output.publish(head + with_samples(emission.samples))
+            if estimate_prefix:
+                held = estimate_prefix if emission.row == 0 else snapshot.held_estimate
+                self._estimate_pub.publish(EstimateEncoder.finish(held, emission.samples))
         self.stats.published += len(emissions)
         if snapshot.policy.pending:
-            snapshot.held = prefix
+            snapshot.held, snapshot.held_estimate = prefix, estimate_prefix
 
     def process_batch(self, force: Any, torque: Any, frames: list[str], sec: list[int],
                       nanosec: list[int]) -> None:
@@ -317,7 +366,25 @@ class ContactStateEstimatorNode(Node):
         if batch.status.any() or not batch.compatible.any(axis=1).all():
             self._report_skips(batch, frames, estimator)
         ok = batch.status == 0
-        emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic())
+        rows = np.flatnonzero(ok)
+        extra: list[bytes] | None = None
+        estimate_of: Any = None
+        if snapshot.tracking and len(rows):
+            stamps = np.asarray(sec, dtype=np.float64)[rows] + np.asarray(nanosec, dtype=np.float64)[rows] * 1e-9
+            fused = snapshot.fusion.update(batch.compatible[rows], stamps)
+            position = {int(r): k for k, r in enumerate(rows)}
+            extra = [b''] * len(ok)
+            for k, r in enumerate(rows):
+                extra[int(r)] = fused.fused[k].tobytes() + int(fused.estimate[k]).to_bytes(4, 'little')
+
+            def estimate_of(i: int) -> bytes:
+                k = position[i]
+                e = int(fused.estimate[k])
+                return snapshot.estimates.encode_prefix(
+                    sec[i], nanosec[i], frames[i], e, float(fused.posterior[k, e]), fused.posterior[k].tolist(),
+                    float(fused.time_in_estimate[k]), np.flatnonzero(fused.fused[k]).tolist(),
+                    bool(fused.configuration_used[k]), fused.note[k])
+        emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic(), extra)
         encode, publish = snapshot.encoder.encode_flags, self._output.publish
         wrenches = batch.wrench.tolist()
         for emission in emissions:
@@ -326,10 +393,14 @@ class ContactStateEstimatorNode(Node):
                 sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
                 bool(batch.uninformative[i]), wrenches[i])
             publish(prefix + with_samples(emission.samples))
+            if estimate_of is not None:
+                head = snapshot.held_estimate if i < 0 else estimate_of(i)
+                self._estimate_pub.publish(EstimateEncoder.finish(head, emission.samples))
         self.stats.published += len(emissions)
         if hold >= 0:
             snapshot.held = encode(sec[hold], nanosec[hold], frames[hold], batch.compatible[hold],
                                    batch.minimal[hold], bool(batch.uninformative[hold]), wrenches[hold])
+            snapshot.held_estimate = estimate_of(hold) if estimate_of is not None else b''
 
     def _report_sample(self, status: int, frame: str, estimator: Estimator) -> None:
         if status == NON_FINITE:
@@ -407,6 +478,31 @@ class ContactStateEstimatorNode(Node):
         self.get_logger().info(f'tared: {result.describe()}')
         return True, f'tared: {result.describe()}'
 
+    # -- poses and tracking ------------------------------------------------------------------
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        """A measured pose: solve the configuration test there (this thread, not the wrench one)."""
+        p, q = msg.pose.position, msg.pose.orientation
+        snapshot = self._snapshot
+        pose = planar_pose((p.x, p.y, p.z), (q.x, q.y, q.z, q.w), snapshot.estimator.config.sensor.plane)
+        if pose is None:
+            self.stats.count_bad_pose()
+            self._warn('bad_pose', 'skipping a pose with NaN or inf values or a zero quaternion')
+            return
+        start = time.perf_counter()
+        snapshot.fusion.set_pose(pose, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self.stats.record_pose(time.perf_counter() - start)
+
+    def _on_reset_tracking(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Restart the tracker from its prior (before the next sample)."""
+        snapshot = self._snapshot
+        if not snapshot.tracking:
+            response.success, response.message = False, 'tracking is disabled (tracking.enabled is false)'
+        else:
+            snapshot.fusion.request_reset()
+            response.success, response.message = True, 'tracking restarts from the prior at the next sample'
+        return response
+
     # -- classify service --------------------------------------------------------------------
 
     def _on_classify(self, request: Classify.Request, response: Classify.Response) -> Classify.Response:
@@ -437,6 +533,15 @@ class ContactStateEstimatorNode(Node):
     def publish_diagnostics(self) -> None:
         """Publish one DiagnosticArray with the counters and the configuration."""
         level, message, values = self.stats.report(self._config, time.monotonic())
+        fusion = self._snapshot.fusion
+        if fusion.tracker is not None:
+            tracker = fusion.tracker
+            values += [('tracking', 'on'), ('current estimate', tracker.names[tracker.estimate]),
+                       ('estimate probability', f'{tracker.probability:.3f}')]
+        else:
+            values.append(('tracking', 'off'))
+        values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
+                       f'{fusion.configuration.solved} pose cells solved'))
         status = DiagnosticStatus(
             level=bytes([level]), name=f'{self.get_name()}: classification', message=message,
             hardware_id=self._config.frame_id or self._config.task.name,

@@ -94,25 +94,26 @@ def reachable_contacts(scene: Scene) -> tuple[list[Candidate], Solver]:
     return out, solver
 
 
-def holds(contact: ContactGeometry, unc: Uncertainty, thetas: FloatArray, deltas: FloatArray) -> np.ndarray:
-    """(N,) whether ``contact`` holds at each pose (within TOL)."""
+def holds(contact: ContactGeometry, unc: Uncertainty, thetas: FloatArray, deltas: FloatArray,
+          tol: float = TOL) -> np.ndarray:
+    """(N,) whether ``contact`` holds at each pose (its gap within ``tol``)."""
     a, b = contact_segments(contact, unc, thetas)
     u = b - a
     length2 = np.maximum(np.einsum('ni,ni->n', u, u), 1e-300)
     t = np.einsum('ni,ni->n', deltas - a, u) / length2
     closest = a + np.clip(t, 0.0, 1.0)[:, None] * u
-    return np.asarray(np.linalg.norm(deltas - closest, axis=1) <= TOL)
+    return np.asarray(np.linalg.norm(deltas - closest, axis=1) <= tol)
 
 
-def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str]) -> bool:
-    """Whether some feasible pose of ``situation`` has none of ``others`` holding as well."""
+def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str], clearance: float = TOL) -> bool:
+    """Whether some feasible pose of ``situation`` has each of ``others`` more than ``clearance`` away."""
     poses = solver.poses(list(situation))
     for group, p in poses.items():
         unc = solver.scene.groups[group]
         clear = p.free_mask.copy()
         for name in others:
             if solver.group_of(name) == group:
-                clear &= ~holds(solver.contacts[name], unc, p.thetas, p.deltas)
+                clear &= ~holds(solver.contacts[name], unc, p.thetas, p.deltas, clearance)
         if not clear.any():
             return False
     return True

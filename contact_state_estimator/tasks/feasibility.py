@@ -58,6 +58,8 @@ GRID = 121
 BISECTIONS = 50
 #: Points sampled along a sliding segment for the overlap test.
 SLIDE_SAMPLES = 9
+#: Candidates checked for overlap at a time when only existence is asked.
+FIRST_CHUNK = 16
 #: Lines whose unit normals' cross product is below this count as parallel.
 PARALLEL = 1e-9
 VERTEX_EDGE, EDGE_VERTEX = 'vertex_edge', 'edge_vertex'
@@ -265,8 +267,17 @@ def _slide_interval(lines: _Lines, box: float) -> tuple[FloatArray, FloatArray]:
 class Solver:
     """Feasibility of sets of basic contacts in one scene (memoised per group and contact set)."""
 
-    def __init__(self, scene: Scene, contacts: Sequence[ContactGeometry]) -> None:
+    def __init__(self, scene: Scene, contacts: Sequence[ContactGeometry], refine: bool = True,
+                 first: bool = False) -> None:
+        """A solver for ``contacts`` in ``scene``.
+
+        ``refine``: find the exact ends of feasible angle intervals (needed for
+        the ranges a contact spans, not for whether a pose exists).  ``first``:
+        stop at the first feasible poses found (enough to know that one exists).
+        """
         self.scene = scene
+        self.refine = refine
+        self.first = first
         self.contacts = {c.name: c for c in contacts}
         self._memo: dict[tuple[str, frozenset[str], float], PoseSet] = {}
 
@@ -289,12 +300,19 @@ class Solver:
         key = (group, members, scale)
         if key not in self._memo:
             unc = self.scene.groups[group].scaled(scale) if scale != 1.0 else self.scene.groups[group]
-            self._memo[key] = solve(self.scene, group, [self.contacts[n] for n in sorted(members)], unc)
+            self._memo[key] = solve(self.scene, group, [self.contacts[n] for n in sorted(members)], unc,
+                                    self.refine, self.first)
         return self._memo[key]
 
 
-def solve(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc: Uncertainty) -> PoseSet:
-    """The feasible poses of ``group`` at which all ``contacts`` hold (see the module's method)."""
+def solve(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc: Uncertainty,
+          refine: bool = True, first: bool = False) -> PoseSet:
+    """The feasible poses of ``group`` at which all ``contacts`` hold (see the module's method).
+
+    ``refine`` False skips the bisection of interval ends (step 2's second case): the poses found
+    on the grid already show that a pose exists.  ``first`` keeps only the first chunk of feasible
+    poses found.
+    """
     names = [c.name for c in contacts]
     phi = unc.orientation
     grid = np.linspace(-phi, phi, GRID) if phi > 0 else np.zeros(1)
@@ -311,8 +329,8 @@ def solve(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc: Un
     else:
         thetas = grid
         isolated = False
-    poses = _poses_at(scene, group, contacts, unc, thetas, pair, names)
-    if not isolated and poses.feasible and phi > 0:
+    poses = _poses_at(scene, group, contacts, unc, thetas, pair, names, first=first)
+    if refine and not isolated and poses.feasible and phi > 0:
         poses = _refine_ends(scene, group, contacts, unc, grid, pair, names, poses)
     # Where the chosen pair turns parallel, its intersection is undefined: solve those angles apart.
     special = [_solve_single(scene, group, contacts, unc, theta, names) for theta in _parallel_angles(
@@ -404,9 +422,35 @@ def _residual_at(contacts: Sequence[ContactGeometry], unc: Uncertainty, theta: f
     return float(res[0, m])
 
 
+def _free(scene: Scene, group: str, thetas: FloatArray, deltas: FloatArray, ok: np.ndarray,
+          first: bool) -> np.ndarray:
+    """``ok`` narrowed to the candidates free of overlap.
+
+    All of them, or (``first``) those of the first chunk of candidates that has
+    one: existence is all that caller needs.
+    """
+    if not first:
+        out = ok.copy()
+        if out.any():
+            out[out] = ~scene.overlaps(group, thetas[out], deltas[out])
+        return out
+    out = np.zeros_like(ok)
+    candidates = np.flatnonzero(ok)
+    for start in range(0, len(candidates), FIRST_CHUNK):
+        chunk = candidates[start:start + FIRST_CHUNK]
+        free = ~scene.overlaps(group, thetas[chunk], deltas[chunk])
+        if free.any():
+            out[chunk[free]] = True
+            break
+    return out
+
+
 def _poses_at(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc: Uncertainty,
-              thetas: FloatArray, pair: tuple[int, int] | None, names: list[str]) -> PoseSet:
-    """The feasible samples among ``thetas``: each theta's delta (or sliding segment), checked."""
+              thetas: FloatArray, pair: tuple[int, int] | None, names: list[str], first: bool = False) -> PoseSet:
+    """The feasible samples among ``thetas``: each theta's delta (or sliding segment), checked.
+
+    ``first``: stop at the first chunk of candidates with a feasible one (and find no slide ends).
+    """
     rho = unc.position
     empty = PoseSet(np.zeros(0), np.zeros((0, 2)), {n: np.zeros(0) for n in names})
     if not len(thetas):
@@ -432,12 +476,12 @@ def _poses_at(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc
         t_all = np.repeat(thetas, SLIDE_SAMPLES)
         rep = _Lines(contacts, unc, t_all)
         p_all = rep.params_of(d_all)
-        ok = np.repeat(slide, SLIDE_SAMPLES)
-        if ok.any():
-            ok[ok] = ~scene.overlaps(group, t_all[ok], d_all[ok])
+        ok = _free(scene, group, t_all, d_all, np.repeat(slide, SLIDE_SAMPLES), first)
         # Where a slide is partly free of overlap, find the ends of its free part by bisection.
         free = ok.reshape(-1, SLIDE_SAMPLES)
         rows, cols = np.nonzero(free[:, :-1] != free[:, 1:])
+        if first and ok.any():
+            rows = cols = np.zeros(0, dtype=int)
         ends_theta, ends_delta = [], []
         if len(rows):
             good = np.where(free[rows, cols], s[rows, cols], s[rows, cols + 1])
@@ -454,8 +498,7 @@ def _poses_at(scene: Scene, group: str, contacts: Sequence[ContactGeometry], unc
             return empty
         params = _Lines(contacts, unc, keep_theta).params_of(keep_delta)
         return PoseSet(keep_theta, keep_delta, {n: params[:, i] for i, n in enumerate(names)})
-    if ok.any():
-        ok[ok] = ~scene.overlaps(group, t_all[ok], d_all[ok])
+    ok = _free(scene, group, t_all, d_all, ok, first)
     if not ok.any():
         return empty
     return PoseSet(t_all[ok], d_all[ok], {n: p_all[ok, i] for i, n in enumerate(names)})

@@ -32,10 +32,11 @@ to vertex ``k + 1`` (wrapping round).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import hashlib
 import json
 import math
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -55,7 +56,7 @@ from .validation import Where, parse_point, parse_polygon
 
 MOVING = 'moving'
 TOP_KEYS = {'task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction', 'domains',
-            'basic_contacts', 'situations'}
+            'basic_contacts', 'situations', 'transitions'}
 STATIC_KEYS = {'polygon', 'uncertainty'}
 UNCERTAINTY_KEYS = {'position', 'orientation', 'centre'}
 CONTACT_KEYS = {'vertex', 'edge', 'friction'}
@@ -147,7 +148,8 @@ def _needs(solver: Solver, members: list[str], scene: Scene) -> str:
 
 def explicit_from_geometric(data: dict[str, Any], where: Where) -> dict[str, Any]:
     """The explicit task dict equivalent to a geometric one (``where`` reports errors)."""
-    key = hashlib.sha256(json.dumps([where.source, data], sort_keys=True, default=str).encode()).hexdigest()
+    # repr, not json: the parsed document may have keys of mixed types, which are errors found later
+    key = hashlib.sha256(repr([where.source, data]).encode()).hexdigest()
     if key in _CACHE:
         copy: dict[str, Any] = json.loads(json.dumps(_CACHE[key]))   # a copy: callers may change it
         return copy
@@ -190,13 +192,17 @@ def parse_scene(data: dict[str, Any], where: Where) -> tuple[dict[str, FloatArra
     return polygons, scene
 
 
-def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
-    where.keys(data, '', TOP_KEYS, {'task', 'moving', 'static', 'basic_contacts', 'situations'})
-    polygons, scene = parse_scene(data, where)
-    friction = where.number(data.get('friction', 0.0), 'friction', minimum=0.0)
-    mode = data.get('domains', PER_SITUATION)
-    if mode not in (PER_SITUATION, PER_CONTACT):
-        where.fail('domains', f'expected {PER_SITUATION} or {PER_CONTACT}', mode)
+@dataclass(frozen=True)
+class TaskGeometry:
+    """What a geometric task file says about the parts: for the configuration test (poses measured on line)."""
+
+    scene: Scene
+    contacts: Mapping[str, ContactGeometry]    #: the derived basic contacts (explicit ones are not here)
+
+
+def _contacts(data: dict[str, Any], where: Where, polygons: dict[str, FloatArray], friction: float,
+              ) -> tuple[dict[str, ContactGeometry], dict[str, float], dict[str, Any]]:
+    """(derived contact geometries, their frictions, the contacts given explicitly), validated."""
     contacts_in = where.mapping(data['basic_contacts'], 'basic_contacts')
     if not contacts_in:
         where.fail('basic_contacts', 'expected at least one basic contact', contacts_in)
@@ -222,6 +228,26 @@ def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
                        {'vertex': list(vertex), 'edge': list(edge)})
         geometries[name] = _contact_geometry(name, vertex, edge, polygons)
         frictions[name] = where.number(spec.get('friction', friction), f'{path}.friction', minimum=0.0)
+    return geometries, frictions, given
+
+
+def geometry_from(data: dict[str, Any], where: Where) -> TaskGeometry:
+    """The parts and derived contacts of a geometric task dict (cheap: nothing is solved)."""
+    polygons, scene = parse_scene(data, where)
+    friction = where.number(data.get('friction', 0.0), 'friction', minimum=0.0)
+    geometries, _, _ = _contacts(data, where, polygons, friction)
+    return TaskGeometry(scene, geometries)
+
+
+def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
+    where.keys(data, '', TOP_KEYS, {'task', 'moving', 'static', 'basic_contacts', 'situations'})
+    polygons, scene = parse_scene(data, where)
+    friction = where.number(data.get('friction', 0.0), 'friction', minimum=0.0)
+    mode = data.get('domains', PER_SITUATION)
+    if mode not in (PER_SITUATION, PER_CONTACT):
+        where.fail('domains', f'expected {PER_SITUATION} or {PER_CONTACT}', mode)
+    contacts_in = data['basic_contacts']
+    geometries, frictions, given = _contacts(data, where, polygons, friction)
     solver = Solver(scene, list(geometries.values()))
     for name in geometries:
         if not solver.feasible([name]):
@@ -271,7 +297,7 @@ def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
                           for m in derived}
         if per:
             out['situation_contacts'] = per
-    for key in ('frame_id', 'description'):
+    for key in ('frame_id', 'description', 'transitions'):
         if key in data:
             out[key] = data[key]
     return out

@@ -17,6 +17,7 @@ from ..errors import TaskError, shown
 from ..geometry.cones import BoolArray, FloatArray
 from ..geometry.contact import BasicContact
 from ..geometry.domains import Domain, Key, build_domains
+from .geometric import TaskGeometry
 
 #: The per-piece test: the paper's conditions (8)-(16), or the separating-axis test.
 ENGINES = ('separating_axis', 'paper')
@@ -98,12 +99,19 @@ class Task:
         frame_id: str = '',
         source: str = '',
         situation_contacts: Mapping[str, Sequence[BasicContact]] | None = None,
+        geometry: TaskGeometry | None = None,
+        transitions: Mapping[str, Sequence[str]] | None = None,
     ) -> None:
         """A task; raises TaskError.
 
         ``situation_contacts``: for some situations, their contacts derived over their own poses
         (same names as ``contacts``): their domains are built from those instead of the shared ones.
+        ``geometry``: the parts, for a task from a geometric file (the configuration test needs them).
+        ``transitions``: for some situations, the only situations that may follow them (the tracker's
+        default is every situation reached by making or by breaking contacts).
         """
+        self.geometry = geometry
+        self.transitions = {k: tuple(v) for k, v in (transitions or {}).items()}
         self.name = name
         self.frame_id = frame_id
         self.source = source

@@ -18,7 +18,7 @@ import yaml
 from ..errors import InputError, TaskError
 from ..files import check_regular_file
 from ..geometry.contact import BasicContact
-from .geometric import explicit_from_geometric
+from .geometric import explicit_from_geometric, geometry_from
 from .task import Situation, Task
 from .validation import ANGLE_MAX, Where, check_simple, parse_points
 
@@ -31,7 +31,8 @@ MAX_REGION_POINTS = 64
 #: Most basic contacts in one situation.
 MAX_SITUATION_CONTACTS = 16
 
-TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations', 'situation_contacts'}
+TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations', 'situation_contacts',
+            'transitions'}
 CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
 
 
@@ -178,8 +179,11 @@ def task_from_dict(data: Any, source: str = '<task>') -> Task:
     """Validate a parsed task file and build the :class:`Task`."""
     where = Where(source)
     top = where.mapping(data, '(top level)')
+    geometry = None
     if 'moving' in top:   # the geometric form
+        original = top
         top = explicit_from_geometric(top, where)
+        geometry = geometry_from(original, where)
     where.keys(top, '', TOP_KEYS, {'task', 'basic_contacts', 'situations'})
     name = where.name(top['task'], 'task')
     frame_id = top.get('frame_id', '')
@@ -201,10 +205,35 @@ def task_from_dict(data: Any, source: str = '<task>') -> Task:
         where.name(key, f'situations.{key}')
         situations.append(_situation(where, key, members, f'situations.{key}', known))
     own = _situation_contacts(where, top.get('situation_contacts', {}), situations)
+    transitions = _transitions(where, top.get('transitions', {}), [s.name for s in situations])
     try:
-        return Task(name, contacts, situations, frame_id=frame_id, source=source, situation_contacts=own)
+        return Task(name, contacts, situations, frame_id=frame_id, source=source, situation_contacts=own,
+                    geometry=geometry, transitions=transitions)
     except TaskError as exc:
         raise TaskError(f'{source}: {exc}') from None
+
+
+def _transitions(where: Where, value: Any, names: list[str]) -> dict[str, list[str]]:
+    """The optional ``transitions`` map: situation -> the only situations that may follow it."""
+    spec = where.mapping(value, 'transitions')
+    out: dict[str, list[str]] = {}
+    for sname, successors in spec.items():
+        path = f'transitions.{sname}'
+        if sname not in names:
+            where.fail(path, f'unknown situation; situations: {names}', sname)
+        if successors is None:
+            successors = []
+        if not isinstance(successors, list):
+            where.fail(path, 'expected a list of situation names ([] for none)', successors)
+        for i, item in enumerate(successors):
+            if not isinstance(item, str) or item not in names:
+                where.fail(f'{path}[{i}]', 'unknown situation', item)
+            if item == sname:
+                where.fail(f'{path}[{i}]', 'a situation does not follow itself (staying is always allowed)', item)
+        if len(set(successors)) != len(successors):
+            where.fail(path, 'a situation is listed twice', successors)
+        out[sname] = list(successors)
+    return out
 
 
 def _situation_contacts(where: Where, value: Any, situations: list[Situation]) -> dict[str, list[BasicContact]]:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import struct
 
-from hypothesis import given, settings
+from fuzzing import fuzz_settings
+from hypothesis import given
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -65,7 +66,7 @@ def test_a_batch_keeps_the_good_and_lists_the_bad():
     assert decoded.force.shape == (2, 3)
 
 
-@settings(max_examples=3000, deadline=None)
+@fuzz_settings(3000)
 @given(st.binary(max_size=200))
 def test_fuzz_random_bytes_end_in_a_result_or_a_cdr_error(data):
     try:
@@ -75,7 +76,7 @@ def test_fuzz_random_bytes_end_in_a_result_or_a_cdr_error(data):
     assert isinstance(frame, str) and len(values) == 6
 
 
-@settings(max_examples=2000, deadline=None)
+@fuzz_settings(2000)
 @given(st.data())
 def test_fuzz_mutated_messages(data):
     raw = bytearray(_valid(data.draw(st.sampled_from(FRAMES))))

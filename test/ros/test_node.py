@@ -394,7 +394,7 @@ B_WRENCH = ([0.0, 3.0, 0.0], [0.0, 0.0, -0.12])    # v1 on the floor
 
 
 def test_on_change_publishes_changes_and_closes_runs(ros):
-    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 60.0})
+    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 60.0, 'tracking.enabled': False})
     sets = 'AAABBA'
     msgs = [wrench_msg(*(A_WRENCH if s == 'A' else B_WRENCH), 'block', sec=k) for k, s in enumerate(sets)]
     results = send(node, probe, msgs)
@@ -404,7 +404,7 @@ def test_on_change_publishes_changes_and_closes_runs(ros):
 
 
 def test_on_change_flushes_a_run_after_max_period_without_input(ros):
-    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 0.2})
+    node, probe = start(ros, **{'output.mode': 'on_change', 'output.max_period': 0.2, 'tracking.enabled': False})
     results = send(node, probe, [wrench_msg(*A_WRENCH, 'block', sec=k) for k in range(3)])
     assert [(r.header.stamp.sec, r.samples) for r in results] == [(0, 1)]
     assert probe.spin_until(lambda: len(probe.results) >= 2, 3.0)

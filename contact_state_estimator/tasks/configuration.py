@@ -1,0 +1,194 @@
+"""The configuration test: which situations can hold near a measured pose of the moving part.
+
+A situation is *configuration-compatible* with a measured pose when one pose
+within the measurement's error bound (and the task's own uncertainty of the
+static parts) makes all its basic contacts hold without the parts
+overlapping.  It is the feasibility test of the task file
+(:mod:`.feasibility`), solved around the measured pose instead of the drawn
+one.
+
+A *situation* is the set of contacts that touch: a pose where its contacts
+hold but another contact holds too is not a pose of that situation.
+
+The pose is that of the moving part in the frame in which the static parts
+are drawn (the task frame at the drawn configuration): ``(0, 0, 0)`` is the
+drawn configuration, and the static parts are taken to be where they are
+drawn, so the only error is the measurement's.  (The task file's own
+``uncertainty`` says where the parts may meet, for the force model; it is
+not used here.)  The test is conservative: the bounds it solves with contain
+every pose the measurement allows (a box around the position error's disc),
+so a situation that can hold is never excluded.
+
+Poses are tested per cell of a grid (as wide as the error bound), with the
+bounds widened by half a cell, and the results cached: while the part rests
+or moves slowly, the test costs a dictionary look-up.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..geometry.cones import BoolArray, FloatArray
+from .enumeration import exactly
+from .feasibility import EDGE_VERTEX, TOL, ContactGeometry, Scene, Solver, Uncertainty
+from .geometric import TaskGeometry
+
+#: A contact whose gap is below this counts as touching (m): a pose where another contact is a
+#: micrometre off is the same situation for any force sensor.
+CLEARANCE = 1e-5
+#: Cells kept in the cache (each a few hundred bytes).
+CACHE_CELLS = 4096
+#: A cell is this fraction of the error bound wide (per axis).
+CELL_FRACTION = 1.0
+#: Smallest cell, m and rad (a zero bound still gets a finite grid).
+MIN_CELL = 1e-5
+
+
+@dataclass(frozen=True)
+class PlanarPose:
+    """The moving part's measured pose in the plane: position (m) and yaw (rad)."""
+
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class PoseBounds:
+    """The measurement's own error bound."""
+
+    position: float      #: m, on the length of the position error
+    orientation: float   #: rad
+
+
+def _rotation(angle: float) -> FloatArray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def solver_bounds(bounds: PoseBounds) -> Uncertainty:
+    """The solver's bounds for a measurement error bound.
+
+    A rotation about the moving part's origin, and a translation box that holds the position error's disc.
+    """
+    return Uncertainty(bounds.position, bounds.orientation, (0.0, 0.0))
+
+
+def scene_at(geometry: TaskGeometry, pose: PlanarPose, bounds: PoseBounds,
+             ) -> tuple[Scene, list[ContactGeometry]]:
+    """The scene and contacts seen from the moving part at ``pose``, with the combined bounds."""
+    to_moving = _rotation(-pose.yaw)
+    origin = np.array([pose.x, pose.y])
+
+    def moved(points: FloatArray) -> FloatArray:
+        return np.asarray((np.asarray(points) - origin) @ to_moving.T)
+
+    scene = geometry.scene
+    static = {name: moved(poly) for name, poly in scene.static.items()}
+    groups = {g: solver_bounds(bounds) for g in scene.groups}
+    contacts = []
+    for c in geometry.contacts.values():
+        if c.kind == EDGE_VERTEX:   # a static vertex on a moving edge
+            contacts.append(ContactGeometry(c.name, c.kind, c.part, moved(c.point), c.a, c.b, c.edge_normal))
+        else:                       # a moving vertex on a static edge, whose normal turns with it
+            contacts.append(ContactGeometry(c.name, c.kind, c.part, c.point, moved(c.a), moved(c.b),
+                                            c.edge_normal - pose.yaw))
+    return Scene(scene.moving, static, groups, dict(scene.group_of)), contacts
+
+
+def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
+    return float(np.hypot(*(a + t * ab - p)))
+
+
+def out_of_reach(scene: Scene, contacts: Sequence[ContactGeometry]) -> set[str]:
+    """The contacts whose point is further from their edge than any pose within the bounds can close.
+
+    Over the bounds a static point moves by at most ``sqrt(2) rho + phi r`` (``r`` its distance
+    from the rotation centre), so a larger gap cannot close: a cheap, sound first cut.
+    """
+    far = set()
+    for c in contacts:
+        unc = scene.groups[scene.group_of[c.part]]
+        static = [c.a, c.b] if c.kind != EDGE_VERTEX else [c.point]
+        reach = math.sqrt(2.0) * unc.position + unc.orientation * max(
+            float(np.hypot(*(np.asarray(p) - unc.centre))) for p in static)
+        if _distance_to_segment(np.asarray(c.point), np.asarray(c.a), np.asarray(c.b)) > reach + 2 * TOL:
+            far.add(c.name)
+    return far
+
+
+def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], pose: PlanarPose,
+                  bounds: PoseBounds) -> BoolArray:
+    """``(S,)``: the configuration-compatible situations at ``pose`` (exact for these bounds).
+
+    A situation is the set of contacts that touch, so it is compatible when a
+    pose within the bounds makes its contacts hold, without overlap, with each
+    of the task's other contacts more than :data:`CLEARANCE` away (a seated
+    block's three-contact subsets are never alone: where they hold, the fourth
+    holds too).  A situation without
+    derived contacts (free, or contacts given explicitly) needs only its
+    derived contacts not to hold: free is compatible unless every pose within
+    the bounds has some contact touching.
+    """
+    scene, contacts = scene_at(geometry, pose, bounds)
+    far = out_of_reach(scene, contacts)
+    solver = Solver(scene, contacts, refine=False)
+    names = list(geometry.contacts)
+    out = np.ones(len(situations), dtype=bool)
+    for j, members in enumerate(situations):
+        derived = [m for m in members if m in geometry.contacts]
+        others = [m for m in names if m not in derived and m not in far]
+        if not derived:
+            continue   # free: some pose within the bounds touches nothing (checked by the task file)
+        out[j] = not far.intersection(derived) and solver.feasible(derived) and \
+            exactly(solver, derived, others, CLEARANCE)
+    return out
+
+
+class ConfigurationTest:
+    """The configuration-compatible situations of a task at measured poses, cached per pose cell."""
+
+    def __init__(self, geometry: TaskGeometry, situations: Sequence[Sequence[str]], bounds: PoseBounds) -> None:
+        self.geometry = geometry
+        self.situations = [tuple(s) for s in situations]
+        self.bounds = bounds
+        self.cell = (max(bounds.position * CELL_FRACTION, MIN_CELL), max(bounds.orientation * CELL_FRACTION,
+                                                                          MIN_CELL))
+        # Any pose of a cell is within half a cell diagonal of its centre.
+        self._cell_bounds = PoseBounds(bounds.position + self.cell[0] * math.sqrt(0.5),
+                                       bounds.orientation + self.cell[1] * 0.5)
+        self._cache: OrderedDict[tuple[int, int, int], BoolArray] = OrderedDict()
+        self.solved = 0   #: cells solved so far (the rest were cache hits)
+
+    def cell_of(self, pose: PlanarPose) -> tuple[int, int, int]:
+        """The grid cell of ``pose``."""
+        q, r = self.cell
+        return round(pose.x / q), round(pose.y / q), round(pose.yaw / r)
+
+    def cached(self, pose: PlanarPose) -> BoolArray | None:
+        """The result for ``pose``'s cell if it has been solved, else None (never solves)."""
+        return self._cache.get(self.cell_of(pose))
+
+    def compatible(self, pose: PlanarPose) -> BoolArray:
+        """``(S,)``: the configuration-compatible situations at ``pose`` (solved once per cell)."""
+        key = self.cell_of(pose)
+        hit = self._cache.get(key)
+        if hit is not None:
+            self._cache.move_to_end(key)
+            return hit
+        q, r = self.cell
+        centre = PlanarPose(key[0] * q, key[1] * q, key[2] * r)
+        result = compatible_at(self.geometry, self.situations, centre, self._cell_bounds)
+        result.setflags(write=False)
+        self._cache[key] = result
+        self.solved += 1
+        if len(self._cache) > CACHE_CELLS:
+            self._cache.popitem(last=False)
+        return result
