@@ -256,7 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--output', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     lines = ['# contact_state_estimator benchmark', '', *machine(), '']
-    for section in (section_single, section_batch, section_scaling, section_derivation):
+    from tracking_bench import section_tracking
+    for section in (section_single, section_batch, section_scaling, section_derivation, section_tracking):
         lines += section(args.quick) + ['']
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:

@@ -17,6 +17,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from contact_state_estimator.tasks.sequences import CORNER_CHAINS, LabelledSequence, SequenceGenerator  # noqa: E402
 from contact_state_estimator.tasks.synthetic import labelled_samples  # noqa: E402
 from contact_state_estimator.tasks.taskfile import load_task  # noqa: E402
 
@@ -25,6 +26,90 @@ WRENCHES = ROOT / 'config' / 'examples' / 'block_in_corner_wrenches.csv'
 #: The ATI Mini45 preset's epsilon (config/sensors/ati_mini45_si_145_5.yaml).
 MINI45_EPS = (0.0625, 0.0625, 0.000665)
 SEED = 2026
+#: The shipped labelled recording: a rosbag2 (mcap) bag with /wrench and /pose, and its labels.
+SEQUENCE_BAG = ROOT / 'config' / 'examples' / 'block_in_corner_sequence'
+SEQUENCE_LABELS = ROOT / 'config' / 'examples' / 'block_in_corner_sequence_labels.csv'
+SEQUENCE_CHAIN, SEQUENCE_SEED = 'via_v1', 1
+#: Header stamps of the recording start here (s): a plausible clock, not zero.
+T0 = 1_800_000_000
+
+
+def example_sequence() -> LabelledSequence:
+    """The labelled sequence of the shipped recording (corner task, Mini45 epsilon, 1 kHz, poses at 250 Hz)."""
+    return SequenceGenerator(load_task(TASK)).generate(CORNER_CHAINS[SEQUENCE_CHAIN], SEQUENCE_SEED)
+
+
+def sequence_labels(seq: LabelledSequence) -> str:
+    """Its labels CSV: start,end,situation in seconds from the first message's header stamp."""
+    lines = ['start,end,situation']
+    origin = float(seq.stamps[0])
+    lines += [f'{a - origin:.3f},{b - origin:.3f},{name}' for a, b, name in seq.segments]
+    return '\n'.join(lines) + '\n'
+
+
+def _stamp(t: float) -> tuple[int, int]:
+    ns = round((T0 + t) * 1e9)
+    return ns // 10**9, ns % 10**9
+
+
+def write_sequence_bag(seq: LabelledSequence, path: Path) -> None:
+    """The sequence as a bag: WrenchStamped on /wrench (frame block), PoseStamped on /pose (frame corner)."""
+    import math
+    import shutil
+
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    t = store.types
+    if path.exists():
+        shutil.rmtree(path)
+    writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    events = [(float(s), 'w', k) for k, s in enumerate(seq.stamps)] + \
+        [(float(s), 'p', k) for k, s in enumerate(seq.pose_stamps)]
+    with writer:
+        wrench = writer.add_connection('/wrench', 'geometry_msgs/msg/WrenchStamped', typestore=store)
+        pose = writer.add_connection('/pose', 'geometry_msgs/msg/PoseStamped', typestore=store)
+        for stamp, kind, k in sorted(events):
+            sec, nanosec = _stamp(stamp)
+            time_msg = t['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec)
+            if kind == 'w':
+                fx, fy, tau = (float(v) for v in seq.wrenches[k])
+                v3 = t['geometry_msgs/msg/Vector3']
+                msg = t['geometry_msgs/msg/WrenchStamped'](
+                    header=t['std_msgs/msg/Header'](stamp=time_msg, frame_id='block'),
+                    wrench=t['geometry_msgs/msg/Wrench'](force=v3(x=fx, y=fy, z=0.0), torque=v3(x=0.0, y=0.0, z=tau)))
+                writer.write(wrench, sec * 10**9 + nanosec, store.serialize_cdr(msg, 'geometry_msgs/msg/WrenchStamped'))
+            else:
+                x, y, yaw = (float(v) for v in seq.poses[k])
+                msg = t['geometry_msgs/msg/PoseStamped'](
+                    header=t['std_msgs/msg/Header'](stamp=time_msg, frame_id='corner'),
+                    pose=t['geometry_msgs/msg/Pose'](
+                        position=t['geometry_msgs/msg/Point'](x=x, y=y, z=0.0),
+                        orientation=t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=math.sin(yaw / 2),
+                                                                      w=math.cos(yaw / 2))))
+                writer.write(pose, sec * 10**9 + nanosec, store.serialize_cdr(msg, 'geometry_msgs/msg/PoseStamped'))
+
+
+def sequence_bag_matches(seq: LabelledSequence, path: Path) -> bool:
+    """Whether the shipped bag holds this sequence (compared by content: bag bytes carry library versions)."""
+    import numpy as np
+
+    from contact_state_estimator.io.bags import WrenchBag, read_poses
+
+    try:
+        with WrenchBag(path, '/wrench') as bag:
+            chunks = list(bag.chunks())
+        poses = read_poses(path, '/pose')
+    except Exception:  # noqa: BLE001 - any problem means: regenerate
+        return False
+    force = np.vstack([c.force for c in chunks])
+    torque = np.vstack([c.torque for c in chunks])
+    planar = np.column_stack([force[:, 0], force[:, 1], torque[:, 2]])
+    return planar.shape == seq.wrenches.shape and bool(np.allclose(planar, seq.wrenches, atol=1e-12)) and \
+        len(poses) == len(seq.poses) and bool(np.allclose(poses.position[:, :2], seq.poses[:, :2], atol=1e-12))
 
 
 def example_wrenches() -> str:
@@ -43,13 +128,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--check', action='store_true', help='compare with the shipped files, write nothing')
     args = parser.parse_args(argv)
     stale = []
-    for path, text in ((WRENCHES, example_wrenches()),):
+    seq = example_sequence()
+    for path, text in ((WRENCHES, example_wrenches()), (SEQUENCE_LABELS, sequence_labels(seq))):
         if args.check:
             if not path.is_file() or path.read_text(encoding='utf-8') != text:
                 stale.append(path)
         else:
             path.write_text(text, encoding='utf-8')
             print(f'wrote {path.relative_to(ROOT)}')
+    if args.check:
+        if not sequence_bag_matches(seq, SEQUENCE_BAG):
+            stale.append(SEQUENCE_BAG)
+    else:
+        write_sequence_bag(seq, SEQUENCE_BAG)
+        print(f'wrote {SEQUENCE_BAG.relative_to(ROOT)}')
     for path in stale:
         print(f'stale: {path.relative_to(ROOT)} (run scripts/make_examples.py)', file=sys.stderr)
     return 1 if stale else 0

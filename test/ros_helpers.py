@@ -7,7 +7,7 @@ import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from contact_state_estimator.ros.messages import wrench_msg  # noqa: F401 - re-exported for the tests
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
-from contact_state_msgs.msg import ContactSituations, TaskDescription
+from contact_state_msgs.msg import ContactEstimate, ContactSituations, TaskDescription
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
@@ -37,6 +37,9 @@ class Probe:
         self.diagnostics: list[DiagnosticArray] = []
         self.tasks: list[Any] = []
         self.node.create_subscription(ContactSituations, 'contact_situations', self.results.append, reliable)
+        self.estimates: list[Any] = []
+        self.node.create_subscription(ContactEstimate, 'contact_estimate', self.estimates.append, reliable)
+        self.pose_pub = self.node.create_publisher(PoseStamped, 'pose', reliable)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
 
     def subscribe_task(self, topic: str = '/contact_state_estimator/task') -> None:
@@ -100,3 +103,14 @@ def send(node, probe, msgs):
         assert probe.spin_until(lambda seen=seen: node.stats.received > seen), 'sample not received'
     probe.spin_until(lambda: len(probe.results) - first >= node.stats.published - published, 5.0)
     return probe.results[first:]
+
+
+def pose_msg(x: float, y: float, yaw: float, sec: int = 0, nanosec: int = 0, frame_id: str = 'corner') -> PoseStamped:
+    """A PoseStamped in the plane (rotation about z)."""
+    import math
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(sec), int(nanosec)
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return msg

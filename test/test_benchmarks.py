@@ -19,5 +19,6 @@ def test_quick_benchmark_writes_a_table(tmp_path, capsys):
         assert heading in text
     assert '| corner, 16 situations: separating_axis |' in text
     assert '## 6. Geometric derivation' in text and '| per_situation |' in text
+    assert '## 7. The current situation' in text and '| fused filter |' in text
     assert 'LP (scipy linprog per situation)' in text and 'naive shapely' in text
     assert text in capsys.readouterr().out

@@ -64,6 +64,25 @@ def _is_ros1(path: Path) -> bool:
         return handle.read(len(ROS1_MAGIC)) == ROS1_MAGIC
 
 
+def open_reader(path: Path) -> tuple[bool, Any]:
+    """(is ROS 1, an unopened rosbags reader) for a bag path, or BagError saying why it is no bag."""
+    if not path.exists():
+        raise BagError(f'{path}: no such bag')
+    if not path.is_dir() and not path.is_file():
+        raise BagError(f'{path}: not a bag (neither a file nor a bag folder)')
+    try:
+        if _is_ros1(path):
+            return True, Reader1(path)
+        if path.is_file() and path.suffix.lower() not in ('.mcap', '.db3'):
+            raise BagError(f'{path}: not a bag: a ROS 1 bag starts with {ROS1_MAGIC.decode()}, and a '
+                           'rosbag2 bag is a folder (or a .mcap or .db3 file)')
+        return False, Reader2(path)
+    except BagError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any reader failure is a bad bag
+        raise BagError(f'{path}: not a readable bag: {_reason(exc)}') from None
+
+
 class WrenchBag:
     """A bag opened for one WrenchStamped topic: ``with WrenchBag(path) as bag: ...``."""
 
@@ -79,23 +98,7 @@ class WrenchBag:
         self.read = 0   #: messages read so far
         self.undecodable = 0   #: messages skipped (with accept_partial) because they do not decode
         self.first_undecodable = ''
-        if not self.path.exists():
-            raise BagError(f'{self.path}: no such bag')
-        if not self.path.is_dir() and not self.path.is_file():
-            raise BagError(f'{self.path}: not a bag (neither a file nor a bag folder)')
-        try:
-            self.ros1 = _is_ros1(self.path)
-            if self.ros1:
-                self._reader: Any = Reader1(self.path)
-            elif self.path.is_file() and self.path.suffix.lower() not in ('.mcap', '.db3'):
-                raise BagError(f'{self.path}: not a bag: a ROS 1 bag starts with {ROS1_MAGIC.decode()}, and a '
-                               'rosbag2 bag is a folder (or a .mcap or .db3 file)')
-            else:
-                self._reader = Reader2(self.path)
-        except BagError:
-            raise
-        except Exception as exc:  # noqa: BLE001 - any reader failure is a bad bag
-            raise BagError(f'{self.path}: not a readable bag: {_reason(exc)}') from None
+        self.ros1, self._reader = open_reader(self.path)
         self.connection: Connection | None = None
 
     def __enter__(self) -> WrenchBag:
@@ -227,3 +230,69 @@ def _chunk(rows: list[tuple[int, int, int, str, tuple[float, ...]]]) -> WrenchCh
     return WrenchChunk(
         np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows], dtype=np.int64),
         np.array([r[2] for r in rows], dtype=np.int64), [r[3] for r in rows], values[:, :3], values[:, 3:])
+
+
+POSE = 'geometry_msgs/msg/PoseStamped'
+
+
+@dataclass
+class PoseTrack:
+    """The PoseStamped messages of one topic, in log-time order, as arrays."""
+
+    bag_time: np.ndarray     #: (M,) log time, ns (int64)
+    stamp: FloatArray        #: (M,) header stamps, s
+    position: FloatArray     #: (M, 3)
+    orientation: FloatArray  #: (M, 4) quaternion x, y, z, w
+
+    def __len__(self) -> int:
+        return len(self.bag_time)
+
+
+def read_poses(path: str | Path, topic: str, accept_partial: bool = False) -> PoseTrack:
+    """Every ``PoseStamped`` of ``topic`` (poses are few next to wrenches: read at once)."""
+    bag = WrenchBag(path, None, accept_partial)   # the same opening and checks, for another type
+    try:
+        bag._reader.open()
+    except Exception as exc:  # noqa: BLE001 - any reader failure is a bad bag
+        raise BagError(f'{bag.path}: cannot open bag (corrupt or truncated?): {_reason(exc)}') from None
+    try:
+        topics = bag.topics()
+        if topic not in topics:
+            raise BagError(f'{bag.path}: no pose topic {topic!r}; topics: {sorted(topics)}')
+        connections = [c for c in bag._reader.connections if c.topic == topic and c.msgtype == POSE]
+        if not connections:
+            raise BagError(f'{bag.path}: topic {topic!r} is {topics[topic]}, not {POSE}')
+        rows: list[tuple[int, float, tuple[float, ...]]] = []
+        declared = sum(c.msgcount for c in connections)
+        skipped = 0
+        try:
+            for _, timestamp, raw in bag._reader.messages(connections=connections):
+                try:
+                    msg: Any = (NOETIC.deserialize_ros1(bytes(raw), POSE) if bag.ros1 else
+                           JAZZY.deserialize_cdr(bytes(raw), POSE))
+                    p, q = msg.pose.position, msg.pose.orientation
+                    rows.append((int(timestamp), msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                                 (float(p.x), float(p.y), float(p.z), float(q.x), float(q.y), float(q.z),
+                                  float(q.w))))
+                except Exception as exc:  # noqa: BLE001 - not a PoseStamped, whatever the bytes are
+                    if not accept_partial:
+                        raise BagError(f'{bag.path}: pose message {len(rows) + skipped} on {topic!r} cannot be '
+                                       f'decoded as {POSE}: {_reason(exc)}; pass --accept-partial to skip '
+                                       'such messages') from None
+                    skipped += 1
+        except BagError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a reader or decompressor failure mid-bag
+            raise BagError(f'{bag.path}: pose read failed after {len(rows)} messages: {_reason(exc)}') from None
+        if len(rows) + skipped != declared:
+            text = f'{bag.path}: read {len(rows) + skipped} of the {declared} pose messages on {topic!r}'
+            if not accept_partial:
+                raise BagError(text + '; pass --accept-partial to use what could be read')
+            print(f'warning: {text}; using what could be read', file=sys.stderr)
+        if skipped:
+            print(f'warning: {bag.path}: skipped {skipped} pose message(s) that do not decode', file=sys.stderr)
+    finally:
+        bag._reader.close()
+    values = np.array([r[2] for r in rows], dtype=np.float64).reshape(-1, 7)
+    return PoseTrack(np.array([r[0] for r in rows], dtype=np.int64), np.array([r[1] for r in rows]),
+                     values[:, :3], values[:, 3:])

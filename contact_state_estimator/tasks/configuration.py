@@ -38,9 +38,6 @@ from .enumeration import exactly
 from .feasibility import EDGE_VERTEX, TOL, ContactGeometry, Scene, Solver, Uncertainty
 from .geometric import TaskGeometry
 
-#: A contact whose gap is below this counts as touching (m): a pose where another contact is a
-#: micrometre off is the same situation for any force sensor.
-CLEARANCE = 1e-5
 #: Cells kept in the cache (each a few hundred bytes).
 CACHE_CELLS = 4096
 #: A cell is this fraction of the error bound wide (per axis).
@@ -148,7 +145,7 @@ def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], p
         if not derived:
             continue   # free: some pose within the bounds touches nothing (checked by the task file)
         out[j] = not far.intersection(derived) and solver.feasible(derived) and \
-            exactly(solver, derived, others, CLEARANCE)
+            exactly(solver, derived, others)
     return out
 
 

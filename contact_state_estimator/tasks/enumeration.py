@@ -18,7 +18,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..geometry.cones import FloatArray
-from .feasibility import TOL, ContactGeometry, Scene, Solver, Uncertainty, contact_segments
+from .feasibility import CLEARANCE, TOL, ContactGeometry, Scene, Solver, Uncertainty, contact_segments
 from .geometric import MOVING, _contact_geometry
 
 
@@ -105,7 +105,7 @@ def holds(contact: ContactGeometry, unc: Uncertainty, thetas: FloatArray, deltas
     return np.asarray(np.linalg.norm(deltas - closest, axis=1) <= tol)
 
 
-def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str], clearance: float = TOL) -> bool:
+def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str], clearance: float = CLEARANCE) -> bool:
     """Whether some feasible pose of ``situation`` has each of ``others`` more than ``clearance`` away."""
     poses = solver.poses(list(situation))
     for group, p in poses.items():

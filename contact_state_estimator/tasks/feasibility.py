@@ -52,6 +52,10 @@ from ..geometry.cones import FloatArray
 
 #: Positions within this distance count as touching (m); overlaps deeper than this are refused.
 TOL = 1e-7
+#: A contact whose gap is below this counts as touching (m): a pose where another contact is a few
+#: micrometres off is the same situation for any force sensor, so "exactly these contacts" needs the
+#: others further away than this.
+CLEARANCE = 1e-5
 #: Angle samples over [-phi, phi] that bracket roots and interval ends.
 GRID = 121
 #: Bisection steps when refining a root or an interval end.

@@ -183,7 +183,7 @@ class SequenceGenerator:
         rng = np.random.default_rng(seed)
         names = self.task.situation_names
         eps = np.asarray(s.eps)
-        stamps, wrenches, truth, pose_stamps, poses, segments = [], [], [], [], [], []
+        stamps, wrenches, truth, poses, segments = [], [], [], [], []
         t0 = 0.0
         dt, pose_dt = 1.0 / s.rate, 1.0 / s.pose_rate
         pose_bound = np.array([s.pose_bounds.position / math.sqrt(2)] * 2 + [s.pose_bounds.orientation])
@@ -214,14 +214,16 @@ class SequenceGenerator:
             wrenches.append(total)
             truth.append(np.full(n, names.index(situation)))
             segments.append((t0, t0 + n * dt, situation))
-            pt = np.arange(math.ceil(t0 / pose_dt) * pose_dt, t0 + n * dt, pose_dt)
-            exact = np.array(self.pose_of(theta, delta))
-            poses.append(exact + rng.uniform(-1, 1, (len(pt), 3)) * pose_bound * s.pose_noise)
-            pose_stamps.append(pt)
+            poses.append(np.array(self.pose_of(theta, delta)))
             t0 += n * dt
+        # One pose clock over the whole sequence; each pose is its segment's, plus noise.
+        pose_t = np.arange(0.0, t0 - 1e-12, pose_dt)
+        starts = np.array([a for a, _, _ in segments])
+        exact = np.vstack(poses)[np.searchsorted(starts, pose_t + 1e-12, side='right') - 1]
+        noisy = exact + rng.uniform(-1, 1, exact.shape) * pose_bound * s.pose_noise
         all_w = np.vstack(wrenches)
         noise = rng.uniform(-1, 1, all_w.shape) * eps * s.noise
         outliers = rng.uniform(size=len(all_w)) < s.outlier_rate
         noise[outliers] = rng.uniform(-1, 1, (int(outliers.sum()), 3)) * eps * s.outlier_size
         return LabelledSequence(names, np.concatenate(stamps), all_w + noise, np.concatenate(truth),
-                                np.concatenate(pose_stamps), np.vstack(poses), segments, outliers)
+                                pose_t, noisy, segments, outliers)

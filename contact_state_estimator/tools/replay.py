@@ -21,7 +21,9 @@ from tqdm import tqdm
 
 from ..errors import InputError, TaskError
 from ..estimation.estimator import OK, STATUS_NAMES, Estimator, build_config
-from ..io.bags import WrenchBag, WrenchChunk
+from ..estimation.fusion import Fusion, fusion_settings
+from ..estimation.poses import planar_pose
+from ..io.bags import PoseTrack, WrenchBag, WrenchChunk, read_poses
 from ..io.paramsfile import load_params_file
 from ..io.textfiles import open_output
 from . import ACCEPT_PARTIAL, check_output_path, check_picture_path, exit_code
@@ -43,11 +45,28 @@ class ReplaySummary:
     skipped: dict[str, int] = field(default_factory=lambda: {name: 0 for name in STATUS_NAMES[1:]})
     empty: int = 0
     uninformative: int = 0
+    poses: int = 0                 #: poses used
+    bad_poses: int = 0             #: poses with NaN/inf or a zero quaternion
+    configuration_used: int = 0    #: classified samples that a fresh pose filtered
+    estimate_changes: int = 0
 
 
 #: Columns of the CSV output (the JSON Lines keys are the same, with the stamp as an object).
 CSV_COLUMNS = ('bag_time_ns', 'sec', 'nanosec', 'frame_id', 'fx', 'fy', 'tau', 'status', 'compatible',
-               'minimal', 'uninformative')
+               'minimal', 'uninformative', 'fused', 'estimate', 'estimate_probability')
+
+
+@dataclass
+class Row:
+    """One sample's results (the fused and estimate fields are empty for a skipped sample)."""
+
+    status: str
+    compatible: list[str]
+    minimal: list[str]
+    uninformative: bool
+    fused: list[str]
+    estimate: str
+    probability: float | None
 
 
 class _Writer:
@@ -59,26 +78,59 @@ class _Writer:
         if self.csv:
             self.csv.writerow(CSV_COLUMNS)
 
-    def row(self, chunk: WrenchChunk, i: int, wrench: np.ndarray, status: str, compatible: list[str],
-            minimal: list[str], uninformative: bool) -> None:
+    def row(self, chunk: WrenchChunk, i: int, wrench: np.ndarray, row: Row) -> None:
         if self.csv:
             self.csv.writerow([int(chunk.bag_time[i]), int(chunk.sec[i]), int(chunk.nanosec[i]),
-                               chunk.frame_ids[i], *(f'{v:.9g}' for v in wrench), status,
-                               ';'.join(compatible), ';'.join(minimal), int(uninformative)])
+                               chunk.frame_ids[i], *(f'{v:.9g}' for v in wrench), row.status,
+                               ';'.join(row.compatible), ';'.join(row.minimal), int(row.uninformative),
+                               ';'.join(row.fused), row.estimate,
+                               '' if row.probability is None else f'{row.probability:.6g}'])
         else:
             self.handle.write(json.dumps({
                 'bag_time_ns': int(chunk.bag_time[i]),
                 'stamp': {'sec': int(chunk.sec[i]), 'nanosec': int(chunk.nanosec[i])},
                 'frame_id': chunk.frame_ids[i], 'wrench': [float(v) for v in wrench],
-                'status': status, 'compatible': compatible, 'minimal': minimal,
-                'uninformative': uninformative}) + '\n')
+                'status': row.status, 'compatible': row.compatible, 'minimal': row.minimal,
+                'uninformative': row.uninformative, 'fused': row.fused, 'estimate': row.estimate,
+                'estimate_probability': row.probability}) + '\n')
+
+
+class _Poses:
+    """The bag's poses, handed to the fusion in log-time order as the samples pass them."""
+
+    def __init__(self, track: PoseTrack | None, plane: str) -> None:
+        self.track = track
+        self.plane = plane
+        self.next = 0
+
+    def feed(self, fusion: Fusion, until_ns: int, summary: ReplaySummary) -> None:
+        """Set every pose logged up to ``until_ns`` (the node would have received them by then)."""
+        track = self.track
+        if track is None:
+            return
+        while self.next < len(track) and track.bag_time[self.next] <= until_ns:
+            k = self.next
+            self.next += 1
+            pose = planar_pose(track.position[k], track.orientation[k], self.plane)
+            if pose is None:
+                summary.bad_poses += 1
+                continue
+            fusion.set_pose(pose, float(track.stamp[k]))
+            summary.poses += 1
 
 
 def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timeline: Timeline | None,
-           progress: bool | None = None) -> ReplaySummary:
-    """Classify every sample of ``bag``'s topic, streaming, exactly as the node would."""
+           progress: bool | None = None, fusion: Fusion | None = None, poses: PoseTrack | None = None,
+           ) -> ReplaySummary:
+    """Classify every sample of ``bag``'s topic, streaming, exactly as the node would.
+
+    With ``fusion``, the fused set and (if it tracks) the estimate of each
+    sample too, with the bag's ``poses`` set as the samples pass their log times.
+    """
     summary = ReplaySummary()
     names = estimator.names
+    feeder = _Poses(poses, estimator.config.sensor.plane)
+    last_estimate = -1
     with tqdm(total=bag.count, unit='msg', disable=progress is False if progress is not None else None,
               file=sys.stderr, desc=bag.topic) as bar:
         for chunk in bag.chunks():
@@ -90,15 +142,46 @@ def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timelin
             summary.uninformative += int(batch.uninformative.sum())
             for code, name in enumerate(STATUS_NAMES[1:], start=1):
                 summary.skipped[name] += int((batch.status == code).sum())
+            estimates = np.full(len(chunk), -1)
+            fused_rows: dict[int, tuple[list[str], str, float | None]] = {}
+            if fusion is not None:
+                for start, stop in _pose_groups(chunk.bag_time, feeder):
+                    feeder.feed(fusion, int(chunk.bag_time[start]), summary)
+                    rows = start + np.flatnonzero(ok[start:stop])
+                    if not len(rows):
+                        continue
+                    fused = fusion.update(batch.compatible[rows], chunk.stamp[rows])
+                    summary.configuration_used += int(fused.configuration_used.sum())
+                    for k, i in enumerate(rows.tolist()):
+                        e = int(fused.estimate[k])
+                        estimates[i] = e
+                        if e >= 0 and e != last_estimate:
+                            summary.estimate_changes += last_estimate >= 0
+                            last_estimate = e
+                        fused_rows[i] = ([n for n, on in zip(names, fused.fused[k]) if on],
+                                         names[e] if e >= 0 else '',
+                                         float(fused.posterior[k, e]) if e >= 0 else None)
             if writer:
                 for i in range(len(chunk)):
-                    writer.row(chunk, i, batch.wrench[i], STATUS_NAMES[batch.status[i]],
-                               batch.names(i, names), batch.names(i, names, 'minimal'),
-                               bool(batch.uninformative[i]))
+                    fused_names, estimate, probability = fused_rows.get(i, ([], '', None))
+                    writer.row(chunk, i, batch.wrench[i], Row(
+                        STATUS_NAMES[batch.status[i]], batch.names(i, names), batch.names(i, names, 'minimal'),
+                        bool(batch.uninformative[i]), fused_names, estimate, probability))
             if timeline is not None:
-                timeline.add(chunk.stamp[ok], batch.compatible[ok])
+                timeline.add(chunk.stamp[ok], batch.compatible[ok],
+                             estimates[ok] if fusion is not None and fusion.tracker is not None else None)
             bar.update(len(chunk))
     return summary
+
+
+def _pose_groups(bag_time: np.ndarray, feeder: _Poses) -> list[tuple[int, int]]:
+    """Runs of a chunk's samples between two logged poses: one fusion update each."""
+    track = feeder.track
+    if track is None or feeder.next >= len(track):
+        return [(0, len(bag_time))]
+    cut = np.searchsorted(bag_time, track.bag_time[feeder.next:], side='left')
+    edges = sorted({0, len(bag_time), *(int(c) for c in cut if 0 < c < len(bag_time))})
+    return list(zip(edges[:-1], edges[1:]))
 
 
 def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: TextIO) -> int:
@@ -155,6 +238,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--params-file', help='ROS params file for the node (epsilon, sensor_pose, ...)')
     parser.add_argument('--topic', help='WrenchStamped topic (needed when the bag has several)')
     parser.add_argument('--accept-partial', action='store_true', help=ACCEPT_PARTIAL)
+    parser.add_argument('--pose-topic', metavar='TOPIC',
+                        help='PoseStamped topic of the bag with the moving part\'s measured pose: the '
+                             'configuration test narrows each sample\'s compatible set (the fused column)')
+    parser.add_argument('--no-tracking', action='store_true',
+                        help='no tracker: the estimate columns stay empty (the fused set is still given)')
     parser.add_argument('--output', help='per-sample results: OUT.csv or OUT.jsonl')
     parser.add_argument('--plot', help='timeline PNG: situations against time')
     parser.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
@@ -199,7 +287,10 @@ def run(args: argparse.Namespace) -> int:
         values['task_file'] = args.task
     if not values.get('task_file'):
         raise TaskError('no task: give --task or a params file with task_file')
+    if args.no_tracking:
+        values['tracking.enabled'] = False
     estimator = Estimator(build_config(values))
+    fusion = Fusion(estimator.config.task, fusion_settings(estimator.config.values))
     suffix = Path(args.output).suffix if args.output else ''
     if args.output and suffix not in OUTPUT_SUFFIXES:
         raise InputError(f'--output: {args.output!r} must end in .csv or .jsonl')
@@ -208,12 +299,13 @@ def run(args: argparse.Namespace) -> int:
     if args.output:
         check_output_path(args.output, '--output')
     timeline = Timeline(estimator.config.task.situation_names) if args.plot else None
+    poses = read_poses(args.bag, args.pose_topic, args.accept_partial) if args.pose_topic else None
     with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
         if args.output:
             with open_output(args.output, 'per-sample results', newline='') as handle:
-                summary = replay(bag, estimator, _Writer(handle, suffix), timeline, args.progress)
+                summary = replay(bag, estimator, _Writer(handle, suffix), timeline, args.progress, fusion, poses)
         else:
-            summary = replay(bag, estimator, None, timeline, args.progress)
+            summary = replay(bag, estimator, None, timeline, args.progress, fusion, poses)
         topic = bag.topic
     if timeline is not None:
         timeline.plot(args.plot, f'{Path(args.bag).name} {topic}: {estimator.config.task.name}')
@@ -221,6 +313,13 @@ def run(args: argparse.Namespace) -> int:
           f'{summary.skipped["non_finite"]} non-finite, '
           f'{summary.skipped["frame_mismatch"]} in another frame, '
           f'{summary.empty} with no compatible situation, {summary.uninformative} uninformative')
+    if poses is not None:
+        print(f'{args.pose_topic}: {summary.poses} poses used, {summary.bad_poses} not finite; '
+              f'configuration filtered {summary.configuration_used} samples')
+    if fusion.tracker is not None:
+        tracker = fusion.tracker
+        print(f'estimate: {summary.estimate_changes} changes; at the end {tracker.names[tracker.estimate]} '
+              f'(probability {tracker.probability:.3f})')
     return 0
 
 

@@ -291,6 +291,10 @@ def plot_sweep(rows: list[SweepRow], path: str, title: str) -> None:
     plt.close(fig)
 
 
+#: A lowest miss rate up to this is taken for outliers (samples no resolution box explains).
+OUTLIER_RATE = 0.002
+
+
 def sweep(args: argparse.Namespace, out: TextIO) -> int:
     """The ``sweep`` command."""
     values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
@@ -320,12 +324,19 @@ def sweep(args: argparse.Namespace, out: TextIO) -> int:
     if rows[0].samples == 0:
         raise TaskError(f'{args.labels}: no sample of {args.bag} falls in a labelled interval')
     best = next((r for r in rows if r.misses == 0), None)
-    if best is None:
-        print(f'recommendation: none of the factors gives zero misses (best miss rate '
-              f'{min(r.miss_rate for r in rows):.4f}); try larger factors or check the model', file=out)
-    else:
+    lowest = min(r.miss_rate for r in rows)
+    if best is not None:
         print(f'recommendation: factor {best.factor:g} (epsilon {best.eps[0]:.6g} {best.eps[1]:.6g} '
               f'{best.eps[2]:.6g}), the smallest with zero misses; ambiguity {best.ambiguity:.3f}', file=out)
+    elif lowest <= OUTLIER_RATE:
+        knee = next(r for r in rows if r.miss_rate <= lowest + OUTLIER_RATE / 2)
+        print(f'recommendation: factor {knee.factor:g} (epsilon {knee.eps[0]:.6g} {knee.eps[1]:.6g} '
+              f'{knee.eps[2]:.6g}), the smallest within {OUTLIER_RATE / 2:.2%} of the lowest miss rate '
+              f'({lowest:.4f}: misses that no factor removes are outliers, not resolution); ambiguity '
+              f'{knee.ambiguity:.3f}', file=out)
+    else:
+        print(f'recommendation: none of the factors gives zero misses (best miss rate {lowest:.4f}); try '
+              'larger factors or check the model', file=out)
     if args.plot:
         plot_sweep(rows, args.plot, f'{Path(args.bag).name}: {config.task.name}')
     return 0

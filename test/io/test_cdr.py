@@ -137,3 +137,29 @@ def test_encode_wrench_equals_rclpy(frame):
     assert len(mine) == len(data) and decode_wrench(mine) == decode_wrench(data)
     assert deserialize_message(mine, type(wrench_msg([0, 0, 0], [0, 0, 0]))) == \
         wrench_msg(values[:3], values[3:], frame, -3, 9)
+
+
+@pytest.mark.parametrize('frame', FRAMES)
+def test_encoded_estimates_deserialise_to_the_same_message(frame):
+    from contact_state_estimator.io.cdr import EstimateEncoder
+    from contact_state_msgs.msg import ContactEstimate
+    names = ['free', 'a', 'bb', 'ccc', 'dddd', 'ü', 'longer_situation_name']
+    encoder = EstimateEncoder('task', names)
+    rng = np.random.default_rng(len(frame) + 1)
+    for k in range(40):
+        estimate = int(rng.integers(len(names)))
+        posterior = rng.dirichlet(np.ones(len(names))).tolist()
+        fused = sorted(rng.choice(len(names), int(rng.integers(0, len(names) + 1)), replace=False).tolist())
+        note = ['', 'no pose received: configuration not used', 'é' * (k % 5)][k % 3]
+        sec, nanosec, samples = int(rng.integers(-2**31, 2**31)), int(rng.integers(0, 2**32)), int(rng.integers(1, 2**32))
+        time_in = float(rng.uniform(0, 100))
+        data = EstimateEncoder.finish(encoder.encode_prefix(sec, nanosec, frame, estimate, posterior[estimate],
+                                                            posterior, time_in, fused, bool(k % 2), note), samples)
+        expected = ContactEstimate(task='task', estimate=names[estimate], probability=posterior[estimate],
+                                   posterior=posterior, time_in_estimate=time_in,
+                                   fused=[names[i] for i in fused], configuration_used=bool(k % 2), note=note,
+                                   samples=samples)
+        expected.header.frame_id, expected.header.stamp.sec, expected.header.stamp.nanosec = frame, sec, nanosec
+        assert len(data) == len(serialize_message(expected))   # same layout (padding bytes are unspecified)
+        got = deserialize_message(data, ContactEstimate)
+        assert got == expected

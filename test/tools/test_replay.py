@@ -155,7 +155,7 @@ def test_cli_error_paths(tmp_path, capsys):
         ([str(good), '--task', TASK, '--topic', '/w2', '--output', str(tmp_path / 'x.txt')], 'must end in .csv or .jsonl'),
         ([str(good), '--task', str(tmp_path / 'none.yaml'), '--topic', '/w2'], 'cannot read task file'),
         ([str(good), '--task', TASK, '--topic', '/w2', '--params-file', str(tmp_path / 'none.yaml')], 'cannot read'),
-        ([str(good), '--topic', '/w2', '--publish', '--rate', '0'], '--rate must be > 0'),
+        ([str(good), '--topic', '/w2', '--publish', '--rate', '0'], '--rate must be between'),
     ]
     bad_params = tmp_path / 'bad_params.yaml'
     bad_params.write_text('/**:\n  ros__parameters:\n    epsilon: {fx: -1.0}\n')
@@ -165,3 +165,68 @@ def test_cli_error_paths(tmp_path, capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert message in err and 'Traceback' not in err, (argv, err)
+
+
+SEQUENCE = ROOT / 'config' / 'examples' / 'block_in_corner_sequence'
+SEQUENCE_LABELS = ROOT / 'config' / 'examples' / 'block_in_corner_sequence_labels.csv'
+MINI45 = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
+
+
+def _labels_at(rows):
+    labels = list(csv.DictReader(SEQUENCE_LABELS.open()))
+    origin = int(rows[0]['sec']) + int(rows[0]['nanosec']) * 1e-9
+    out = []
+    for r in rows:
+        t = int(r['sec']) + int(r['nanosec']) * 1e-9 - origin
+        out.append(next(row['situation'] for row in labels if float(row['start']) - 1e-6 <= t < float(row['end']) - 1e-6))
+    return out
+
+
+def test_the_shipped_sequence_is_tracked_to_its_labels(tmp_path, capsys):
+    out, plot = tmp_path / 'seq.csv', tmp_path / 'seq.png'
+    assert main([str(SEQUENCE), '--params-file', str(MINI45), '--task', TASK, '--topic', '/wrench',
+                 '--pose-topic', '/pose', '--output', str(out), '--plot', str(plot), '--no-progress']) == 0
+    printed = capsys.readouterr().out
+    assert '/pose: 600 poses used' in printed and 'configuration filtered 2400 samples' in printed
+    rows = list(csv.DictReader(out.open()))
+    truth = _labels_at(rows)
+    accuracy = sum(r['estimate'] == t for r, t in zip(rows, truth)) / len(rows)
+    assert accuracy >= 0.98, accuracy
+    for r in rows:
+        assert set(r['fused'].split(';')) <= set(r['compatible'].split(';'))
+        assert 0 < float(r['estimate_probability']) <= 1
+    assert plot.stat().st_size > 1000
+
+
+def test_without_poses_and_without_tracking(tmp_path):
+    out = tmp_path / 'seq.jsonl'
+    assert main([str(SEQUENCE), '--params-file', str(MINI45), '--task', TASK, '--topic', '/wrench',
+                 '--no-tracking', '--output', str(out), '--no-progress']) == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert all(r['estimate'] == '' and r['estimate_probability'] is None for r in rows)
+    assert all(r['fused'] == r['compatible'] for r in rows)   # no pose: configuration does not filter
+
+
+@pytest.mark.parametrize(('topic', 'message'), [('/nope', "no pose topic '/nope'"),
+                                                ('/wrench', 'not geometry_msgs/msg/PoseStamped')])
+def test_bad_pose_topics(capsys, topic, message):
+    assert main([str(SEQUENCE), '--task', TASK, '--topic', '/wrench', '--pose-topic', topic]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_timeline_gets_an_estimate_row(tmp_path):
+    from contact_state_estimator.estimation.fusion import Fusion, fusion_settings
+    from contact_state_estimator.io.bags import WrenchBag, read_poses
+    from contact_state_estimator.io.paramsfile import load_params_file
+    from contact_state_estimator.tools.replay import replay
+    from contact_state_estimator.tools.timeline import Timeline
+
+    values = {**load_params_file(str(MINI45)), 'task_file': TASK}
+    estimator = Estimator(build_config(values))
+    timeline = Timeline(estimator.names)
+    fusion = Fusion(estimator.config.task, fusion_settings(estimator.config.values))
+    with WrenchBag(SEQUENCE, '/wrench') as bag:
+        replay(bag, estimator, None, timeline, False, fusion, read_poses(SEQUENCE, '/pose'))
+    timeline.close()
+    assert [estimator.names[j] for _, _, j in timeline.estimates] == ['free', 'v1_on_floor', 'bottom_on_floor',
+                                                                      'seated']

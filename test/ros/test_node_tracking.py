@@ -1,0 +1,122 @@
+"""The node's current-situation output over Fast DDS: a labelled sequence, pose timeout, reset, bad poses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from ros_helpers import TASK, pose_msg, send, start, wrench_msg
+from std_srvs.srv import Trigger
+
+from contact_state_estimator import load_task
+from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator
+
+EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': MINI45_EPS[2]}
+T0 = 1000
+
+
+def stamp(t: float) -> tuple[int, int]:
+    ns = round((T0 + t) * 1e9)
+    return ns // 10**9, ns % 10**9
+
+
+def feed(node, probe, seq, until: int | None = None):
+    """Poses and wrenches in stamp order, each taken by the node before the next (the results are collected)."""
+    stop = len(seq.stamps) if until is None else until
+    pose_k = 0
+    for k in range(stop):
+        while pose_k < len(seq.pose_stamps) and seq.pose_stamps[pose_k] <= seq.stamps[k]:
+            x, y, yaw = seq.poses[pose_k]
+            seen = node.stats.poses
+            probe.pose_pub.publish(pose_msg(x, y, yaw, *stamp(float(seq.pose_stamps[pose_k]))))
+            assert probe.spin_until(lambda seen=seen: node.stats.poses > seen), 'pose not taken'
+            pose_k += 1
+        fx, fy, tau = seq.wrenches[k]
+        send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(float(seq.stamps[k])))])
+    assert probe.spin_until(lambda: len(probe.estimates) >= stop, 10.0)
+
+
+@pytest.fixture(scope='module')
+def sequence():
+    task = load_task(TASK)
+    return SequenceGenerator(task).generate(CORNER_CHAINS['via_v1'], 21)
+
+
+def test_a_labelled_sequence_over_dds_is_tracked(ros, sequence):
+    node, probe = start(ros, **EPS)
+    probe.connect(node)
+    assert probe.spin_until(lambda: node.count_subscribers('pose') > 0 and probe.pose_pub.get_subscription_count() > 0)
+    step = 3   # every third sample (800 of 2400): enough to follow the chain, quick enough for a test
+    seq = sequence
+    keep = np.arange(0, len(seq.stamps), step)
+    sub = type(seq)(seq.names, seq.stamps[keep], seq.wrenches[keep], seq.truth[keep], seq.pose_stamps, seq.poses,
+                    seq.segments, seq.outliers[keep])
+    feed(node, probe, sub)
+    estimates = probe.estimates
+    assert len(estimates) == len(sub.stamps) == len(probe.results)
+    names = sub.names
+    got = [e.estimate for e in estimates]
+    accuracy = np.mean([g == names[t] for g, t in zip(got, sub.truth)])
+    assert accuracy >= 0.97, accuracy
+    last = estimates[-1]
+    assert last.task == 'block_in_corner' and last.estimate == 'seated' and last.configuration_used
+    assert len(last.posterior) == len(names) and math.isclose(sum(last.posterior), 1.0, rel_tol=1e-9)
+    assert last.probability == pytest.approx(max(last.posterior))
+    assert set(last.fused) <= set(probe.results[-1].compatible) and last.note == ''
+    assert [e.header.stamp.sec for e in estimates] == [r.header.stamp.sec for r in probe.results]
+    assert last.time_in_estimate > 0.3
+
+
+def test_an_old_pose_is_not_used_and_the_note_says_why(ros):
+    node, probe = start(ros, **EPS, pose_timeout=0.05)
+    probe.connect(node)
+    assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
+    seen = node.stats.poses
+    probe.pose_pub.publish(pose_msg(0.03, 0.03, 0.3, *stamp(0.0)))   # far from everything: only free
+    assert probe.spin_until(lambda: node.stats.poses > seen)
+    push = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])
+    send(node, probe, [wrench_msg(*push, 'block', *stamp(0.01)), wrench_msg(*push, 'block', *stamp(0.2))])
+    assert probe.spin_until(lambda: len(probe.estimates) >= 2)
+    fresh, old = probe.estimates[-2:]
+    assert fresh.configuration_used and fresh.fused == [] and fresh.note == ''   # a push in free space: nothing fits
+    assert not old.configuration_used and 'pose_timeout 0.05 s' in old.note
+    assert 'v2_on_floor' in old.fused
+
+
+def test_no_pose_at_all(ros):
+    node, probe = start(ros, **EPS)
+    probe.connect(node)
+    send(node, probe, [wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', *stamp(0.0))])
+    assert probe.spin_until(lambda: bool(probe.estimates))
+    assert probe.estimates[-1].note == 'no pose received: configuration not used'
+
+
+def test_reset_tracking_service(ros, sequence):
+    node, probe = start(ros, **EPS)
+    probe.connect(node)
+    client = probe.node.create_client(Trigger, '/contact_state_estimator/reset_tracking')
+    pushes = [w for w, t in zip(sequence.wrenches, sequence.truth) if sequence.names[t] == 'bottom_on_floor'][:5]
+    send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(k * 1e-3))
+                       for k, (fx, fy, tau) in enumerate(pushes)])
+    before = probe.estimates[-1].estimate
+    response = probe.call(client, Trigger.Request())
+    assert response.success and 'prior' in response.message
+    send(node, probe, [wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 'block', *stamp(0.006))])   # fits everything
+    assert probe.spin_until(lambda: len(probe.estimates) >= 6)
+    assert probe.estimates[-1].estimate == 'free' and before != 'free'
+    assert probe.estimates[-1].time_in_estimate == 0.0
+    node.set_parameters([__import__('rclpy').parameter.Parameter('tracking.enabled', value=False)])
+    response = probe.call(client, Trigger.Request())
+    assert not response.success and 'disabled' in response.message
+
+
+def test_bad_poses_are_counted_and_skipped(ros):
+    node, probe = start(ros, **EPS)
+    probe.connect(node)
+    assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
+    bad = pose_msg(0.0, 0.0, 0.0)
+    bad.pose.orientation.w = 0.0   # a zero quaternion
+    probe.pose_pub.publish(bad)
+    assert probe.spin_until(lambda: node.stats.bad_poses == 1)
+    assert node.stats.poses == 0
