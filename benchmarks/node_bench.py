@@ -196,8 +196,8 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
-             coalesce: float = 0.0) -> dict[str, Any]:
-    """One run; ``target`` is 'node' or 'echo'."""
+             coalesce: float = 0.0, tracking: bool = True) -> dict[str, Any]:
+    """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -211,7 +211,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     if target == 'node':
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
                    str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
-                   '--log-level', 'warn']
+                   '-p', f'tracking.enabled:={str(tracking).lower()}', '--log-level', 'warn']
     else:
         command = [sys.executable, __file__, '--echo']
     node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -375,19 +375,22 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         for rate in rates:
             lines += [f'### every_sample at {rate:,.0f} Hz ({2 * duration if rate <= 1000 else duration:g} s a run)',
                       '', *HEADER]
-            runs: dict[str, list[dict[str, Any]]] = {'node': [], 'echo': []}
+            runs: dict[str, list[dict[str, Any]]] = {'node': [], 'node, tracking off': [], 'echo': []}
             seconds = 2 * duration if rate <= 1000 else duration   # 1 kHz: 60 s by default, 7 kHz: 30 s
             for k in range(repeats):
-                for target in ('node', 'echo'):
-                    r = run_case(rate, seconds, target)
+                for target in runs:
+                    r = run_case(rate, seconds, 'echo' if target == 'echo' else 'node',
+                                 tracking=target == 'node')
                     runs[target].append(r)
                     lines.append(_row(f'{target} run {k + 1}', r))
             med = {t: float(np.median([r['us_per_msg'] for r in rs])) for t, rs in runs.items()}
             p99 = {t: float(np.median([r['p99_ms'] for r in rs])) for t, rs in runs.items()}
-            lines += ['', f'Medians: node {med["node"]:.0f} µs/msg, echo {med["echo"]:.0f} µs/msg '
-                          f'(ratio {med["node"] / max(med["echo"], 1e-9):.2f}); latency p99 node '
-                          f'{p99["node"]:.2f} ms, echo {p99["echo"]:.2f} ms; drops node '
-                          f'{[r["drops"] for r in runs["node"]]}, echo {[r["drops"] for r in runs["echo"]]}.', '']
+            off = 'node, tracking off'
+            lines += ['', f'Medians: node {med["node"]:.0f} µs/msg ({med[off]:.0f} without tracking), echo '
+                          f'{med["echo"]:.0f} µs/msg (ratio {med["node"] / max(med["echo"], 1e-9):.2f}); '
+                          f'latency p99 node {p99["node"]:.2f} ms ({p99[off]:.2f} ms), echo {p99["echo"]:.2f} ms; '
+                          f'drops node {[r["drops"] for r in runs["node"]]}, without tracking '
+                          f'{[r["drops"] for r in runs[off]]}, echo {[r["drops"] for r in runs["echo"]]}.', '']
     if 'coalesce' in cases:
         lines += ['### every_sample at 7,000 Hz with input.coalesce 1 ms', '', *HEADER]
         for k in range(repeats):

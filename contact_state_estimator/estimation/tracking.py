@@ -47,6 +47,8 @@ from ..tasks.task import Task
 PENALTY_STEP = 1e-3
 #: Longest time step (s): a gap in the input counts as at most this long.
 MAX_STEP = 1.0
+#: Step lengths whose matrices are kept (a sensor's steps take a few values; jitter adds some).
+STEP_CACHE = 256
 #: A posterior summing below this (every situation ruled out many times) restarts from the prior.
 UNDERFLOW = 1e-200
 
@@ -90,6 +92,8 @@ class Tracker:
         # spreads its wrenches wider, so a sample that fits both is more likely under the simpler one),
         # leak times that where not.
         self._contacts = np.array([len(s.contacts) for s in task.situations], dtype=np.float64)
+        self._steps: dict[float, FloatArray] = {}
+        self._likelihoods: dict[float, tuple[FloatArray, FloatArray]] = {}
         self._rate = -math.log(settings.contact_penalty) / PENALTY_STEP if settings.contact_penalty > 0 else math.inf
         allowed = successors(task)
         # Moving from i to j has weight prior[j] / Z with one Z for every i (the largest row sum): the
@@ -118,22 +122,44 @@ class Tracker:
             dt = 0.0
         else:
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
-            stay = math.exp(-dt / self.settings.mean_dwell)
-            predicted = stay * self.belief + (1.0 - stay) * (self.belief @ self._move)
+            predicted = self._predict(dt)
         self.last_stamp = stamp
-        weight = np.exp(-self._rate * dt * self._contacts) if dt > 0 else 1.0
-        likelihood = np.where(np.asarray(fused, dtype=bool), 1.0, self.settings.leak) * weight
-        posterior = predicted * likelihood
+        compatible, leaking = self._weights(dt)
+        posterior = np.where(fused, compatible, leaking)
+        posterior *= predicted
         total = float(posterior.sum())
         if not total > UNDERFLOW:
-            posterior = self.prior * likelihood
+            posterior = self.prior * np.where(fused, compatible, leaking)
             total = float(posterior.sum())
-        self.belief = posterior / total
-        estimate = int(np.argmax(self.belief))
+        posterior /= total
+        self.belief = posterior
+        estimate = int(posterior.argmax())
         if estimate != self.estimate:
             self.estimate = estimate
             self.changed_at = stamp
         return estimate
+
+    def _predict(self, dt: float) -> FloatArray:
+        """The belief carried ``dt`` forward by the transitions (one matrix per step length, cached)."""
+        key = round(dt, 6)   # stamps jitter: steps within 0.5 us share a matrix
+        step = self._steps.get(key)
+        if step is None:
+            stay = math.exp(-dt / self.settings.mean_dwell)
+            step = stay * np.eye(len(self.prior)) + (1.0 - stay) * self._move
+            if len(self._steps) < STEP_CACHE:
+                self._steps[key] = step
+        return np.asarray(self.belief @ step)
+
+    def _weights(self, dt: float) -> tuple[FloatArray, FloatArray]:
+        """(likelihood where compatible, where not) for a step of ``dt`` (cached)."""
+        key = round(dt, 6)
+        pair = self._likelihoods.get(key)
+        if pair is None:
+            weight = np.exp(-self._rate * dt * self._contacts) if dt > 0 else np.ones(len(self.prior))
+            pair = (weight, weight * self.settings.leak)
+            if len(self._likelihoods) < STEP_CACHE:
+                self._likelihoods[key] = pair
+        return pair
 
     @property
     def probability(self) -> float:

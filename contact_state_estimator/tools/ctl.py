@@ -65,6 +65,15 @@ def show(value: Any) -> str:
     return text.strip().removesuffix('...').strip()
 
 
+def estimate_line(msg: Any) -> str:
+    """One readable line for a ContactEstimate."""
+    stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
+    pose = 'pose used' if msg.configuration_used else (msg.note or 'no pose')
+    extra = f' x{msg.samples}' if msg.samples > 1 else ''
+    return (f'{stamp} estimate: {msg.estimate} (p {msg.probability:.3f}, for {msg.time_in_estimate:.3f} s) '
+            f'fused: {", ".join(msg.fused) or "(none)"}; {pose}{extra}')
+
+
 def result_line(msg: Any) -> str:
     """One readable line for a ContactSituations."""
     stamp = f'{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}'
@@ -177,10 +186,10 @@ def param_set(session: Session, name: str, text: str, out: TextIO) -> int:
     return DONE
 
 
-def tare(session: Session, out: TextIO) -> int:
-    """``tare``."""
+def trigger(session: Session, service: str, out: TextIO, timeout: float | None = None) -> int:
+    """``tare`` and ``reset``: call a Trigger service, print its message."""
     from std_srvs.srv import Trigger  # noqa: PLC0415
-    result = session.call(Trigger, 'tare', Trigger.Request(), timeout=max(session.timeout, 60.0))
+    result = session.call(Trigger, service, Trigger.Request(), timeout=timeout or session.timeout)
     if not result.success:
         raise CtlError(REFUSED, result.message)
     print(result.message, file=out)
@@ -236,21 +245,22 @@ def task(session: Session, out: TextIO) -> int:
     return DONE
 
 
-def echo(session: Session, count: int | None, topic: str | None, out: TextIO) -> int:
-    """``echo``: one line per result."""
+def echo(session: Session, count: int | None, topic: str | None, out: TextIO, estimates: bool = False) -> int:
+    """``echo``: one line per result (or, with ``estimates``, per current-situation estimate)."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
-    from contact_state_msgs.msg import ContactSituations  # noqa: PLC0415
+    from contact_state_msgs.msg import ContactEstimate, ContactSituations  # noqa: PLC0415
     session.require_node()
     seen = [0]
+    line = estimate_line if estimates else result_line
 
     def on_result(msg: Any) -> None:
         if count is None or seen[0] < count:
-            print(result_line(msg), file=out, flush=True)
+            print(line(msg), file=out, flush=True)
             seen[0] += 1
 
-    name = topic or session.topic_of('contact_situations')
-    session.node.create_subscription(ContactSituations, name, on_result,
+    name = topic or session.topic_of('contact_estimate' if estimates else 'contact_situations')
+    session.node.create_subscription(ContactEstimate if estimates else ContactSituations, name, on_result,
                                      QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     if not session.spin_until(lambda: session.node.count_publishers(name) > 0):
         raise CtlError(UNREACHABLE, f'nobody publishes {name} (waited {session.timeout:g} s)')
@@ -281,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     put.add_argument('name')
     put.add_argument('value', help='e.g. 0.002, [0.0, 0.0, 0.1], xy')
     sub.add_parser('tare', help='average the next tare.samples readings into the bias')
+    sub.add_parser('reset', help='restart tracking of the current situation from its prior')
     cls = sub.add_parser('classify', help='which situations a wrench (sensor frame) is compatible with')
     cls.add_argument('values', nargs='+', type=float, metavar='N',
                      help='FX FY TZ (force.x N, force.y N, torque.z N*m) or FX FY FZ TX TY TZ')
@@ -290,7 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser('task', help="print the node's task: contacts and situations")
     ech = sub.add_parser('echo', help='print each result as one line')
     ech.add_argument('--count', type=int, help='stop after N results')
-    ech.add_argument('--topic', help='results topic (default: the node namespace\'s contact_situations)')
+    ech.add_argument('--topic', help='results topic (default: the node namespace\'s contact_situations, or '
+                                     'contact_estimate with --estimate)')
+    ech.add_argument('--estimate', action='store_true', help='the current-situation estimates instead')
     return parser
 
 
@@ -315,12 +328,14 @@ def run(args: argparse.Namespace, ros_args: list[str], out: TextIO) -> int:
                 return param_get(session, args.name, out)
             return param_set(session, args.name, args.value, out)
         if args.command == 'tare':
-            return tare(session, out)
+            return trigger(session, 'tare', out, max(session.timeout, 60.0))
+        if args.command == 'reset':
+            return trigger(session, 'reset_tracking', out)
         if args.command == 'classify':
             return classify(session, args.values, args.frame, args.epsilon, out)
         if args.command == 'task':
             return task(session, out)
-        return echo(session, args.count, args.topic, out)
+        return echo(session, args.count, args.topic, out, args.estimate)
     finally:
         session.close()
 

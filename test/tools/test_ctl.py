@@ -156,6 +156,15 @@ def test_echo_prints_results_one_per_line(stream):
     assert len(lines) == 3 and all(' minimal: ' in line and ' compatible)' in line for line in lines)
 
 
+def test_echo_estimate_and_reset(stream):
+    out = ctl('--timeout', '20', 'echo', '--estimate', '--count', '2')
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert len(lines) == 2 and all(' estimate: ' in line and 'no pose received' in line for line in lines)
+    reset = ctl('reset')
+    assert reset.returncode == 0 and 'prior' in reset.stdout
+
+
 def test_tare_sets_the_bias_and_a_refused_tare_exits_1(stream):
     out = ctl('tare')
     assert out.returncode == 0, out.stderr
