@@ -127,6 +127,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('tracking.leak', 0.01, 'Likelihood of a situation that is not in the fused compatible '
                   'set (1 for those that are): small, but not so small that one outlier removes the true '
                   'state', '', 0.0, 1.0, True),
+    ParameterSpec('markers.enabled', False, 'Publish ~/markers (visualization_msgs/MarkerArray in the task '
+                  "frame, at most 10 Hz): the parts, each contact's region and force cone coloured by whether it "
+                  'belongs to the minimal set, and the measured force'),
     ParameterSpec('tracking.contact_penalty', 0.99, 'Prior factor per contact, and per contact and '
                   'millisecond of input in the likelihood: ties between a situation and its supersets drift '
                   'to the one with fewer contacts', '', 0.0, 1.0, True),

@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from contact_state_msgs.msg import ContactEstimate, ContactSituations, TaskDescription
 from contact_state_msgs.srv import Classify
@@ -47,6 +48,7 @@ from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
 from ..estimation.poses import planar_pose
+from ..estimation.scene_view import SceneView
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
 from ..io.cdr import (
@@ -58,6 +60,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
+from .markers import marker_array
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
 
@@ -84,6 +87,9 @@ POSE_TOPIC = 'pose'
 #: Poses: the newest is what counts (one solved at a time); best effort connects to any publisher.
 POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RESET_SERVICE = '~/reset_tracking'
+MARKERS_TOPIC = '~/markers'
+#: Seconds between two marker arrays, at most (they are for eyes, not for control).
+MARKER_PERIOD = 0.1
 DIAGNOSTICS_TOPIC = '/diagnostics'
 TASK_TOPIC = '~/task'
 TARE_SERVICE = '~/tare'
@@ -112,6 +118,7 @@ class _Snapshot:
     policy: OutputPolicy
     fusion: Fusion
     estimates: EstimateEncoder
+    view: SceneView | None = None   #: the live picture's shapes, when markers.enabled
     held: bytes = b''          #: on_change: the run's latest unpublished result, without ``samples``
     held_estimate: bytes = b''  #: ... and its estimate
 
@@ -143,7 +150,7 @@ class _Snapshot:
         return cls(estimator, encoder,
                    OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                 float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
-                   fusion, estimates)
+                   fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None)
 
 
 class ContactStateEstimatorNode(Node):
@@ -176,6 +183,10 @@ class ContactStateEstimatorNode(Node):
         self.create_service(Trigger, RESET_SERVICE, self._on_reset_tracking)
         self.create_subscription(PoseStamped, POSE_TOPIC, self._guarded(self._on_pose), POSE_QOS)
         self._timer = self.create_timer(1.0, self._guarded(self.publish_diagnostics))
+        self._markers = self.create_publisher(MarkerArray, MARKERS_TOPIC, 1)
+        self._latest: tuple[Any, Any, int, int] | None = None   #: (minimal, wrench, sec, nanosec) for markers
+        self._drawn: tuple[Any, Any, int, int] | None = None
+        self._marker_timer = self.create_timer(MARKER_PERIOD, self._guarded(self.publish_markers))
         self._publish_task()
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
@@ -327,6 +338,8 @@ class ContactStateEstimatorNode(Node):
             self._report_sample(s.status, frame, snapshot.estimator)
         if compatible is None or s.minimal is None:
             return
+        if snapshot.view is not None:
+            self._latest = (s.minimal, s.wrench, sec, nanosec)
         key = s.key
         if snapshot.tracking:
             stamp = sec + nanosec * 1e-9
@@ -367,6 +380,9 @@ class ContactStateEstimatorNode(Node):
             self._report_skips(batch, frames, estimator)
         ok = batch.status == 0
         rows = np.flatnonzero(ok)
+        if snapshot.view is not None and len(rows):
+            last = int(rows[-1])
+            self._latest = (batch.minimal[last], batch.wrench[last].tolist(), sec[last], nanosec[last])
         extra: list[bytes] | None = None
         estimate_of: Any = None
         if snapshot.tracking and len(rows):
@@ -527,6 +543,18 @@ class ContactStateEstimatorNode(Node):
         except Exception as exc:  # noqa: BLE001 - a bad request must not kill the node
             response.error = f'{type(exc).__name__}: {exc}'
         return response
+
+    # -- markers -----------------------------------------------------------------------------
+
+    def publish_markers(self) -> None:
+        """The latest result as markers, if markers are on and it is new (at most every MARKER_PERIOD)."""
+        view, latest = self._snapshot.view, self._latest
+        if view is None or latest is None or latest is self._drawn:
+            return
+        self._drawn = latest
+        minimal, wrench, sec, nanosec = latest
+        frame = self._config.task.frame_id or self._config.frame_id or 'task'
+        self._markers.publish(marker_array(view, list(minimal), wrench, frame, sec, nanosec))
 
     # -- diagnostics -------------------------------------------------------------------------
 

@@ -241,12 +241,25 @@ class Task:
         return self._kernel(engine).evaluate(array, validate_epsilon(eps))
 
     def seen_from(self, to_task: ArrayLike) -> Task:
-        """The task for wrenches measured in another frame, ``w_task = to_task @ w``.
+        """The same task for wrenches measured in another frame.
 
-        The domains are mapped by the inverse, so a box that is axis-aligned
-        in that frame is classified exactly (no bounding box).
+        ``to_task`` is the 3x3 matrix that maps a planar wrench ``(fx, fy, tau)``
+        measured in that frame to the task frame: ``w_task = to_task @ w``
+        (for a sensor at ``(x, y, yaw)``, :attr:`SensorModel.to_task`: the force
+        turned by yaw, the torque moved to the task origin).  The returned task
+        classifies wrenches *in that frame*: its domains are mapped by the
+        inverse, so a box that is axis-aligned in that frame is classified
+        exactly (no bounding box).  Raises TaskError for a matrix that is not
+        3x3, not finite, or not invertible.
         """
-        matrix = np.asarray(to_task, dtype=np.float64)
+        try:
+            matrix = np.asarray(to_task, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TaskError(f'seen_from: expected a 3x3 matrix of numbers, got {shown(to_task)}') from None
+        if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)):
+            raise TaskError(f'seen_from: expected a finite 3x3 matrix, got {shown(matrix)}')
+        if not float(np.linalg.cond(matrix)) < 1e12:   # inf for a singular matrix
+            raise TaskError(f'seen_from: the matrix is singular (no inverse), got {shown(matrix)}')
         view = copy.copy(self)
         inverse = np.asarray(np.linalg.inv(matrix), dtype=np.float64)
         view.domains = {key: domain.mapped(inverse) for key, domain in self.domains.items()}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+import re
 import sys
 from typing import Callable
 
@@ -42,6 +43,17 @@ def check_picture_path(path: str, option: str) -> Path:
         raise InputError(f'{option}: {path!r}: unknown picture format {suffix or "(no suffix)"!r}; use '
                          + ', '.join(PICTURE_SUFFIXES))
     return check_output_path(path, option)
+
+
+def describe(doc: str | None) -> str:
+    """A module docstring's first line as plain text for ``--help``: no reStructuredText quoting.
+
+    ```contact_state_demo``: run ...`` becomes ``run ...`` (the program name is printed by argparse).
+    """
+    first = (doc or '').strip().splitlines()[0] if doc else ''
+    first = re.sub(r'^``[^`]+``:\s*', '', first)
+    text = first.replace('``', '')
+    return text[:1].upper() + text[1:]
 
 
 def _quiet_stdout() -> None:

@@ -25,6 +25,7 @@ import numpy as np
 from ..tasks.paths import resolve_task_file
 from ..tasks.synthetic import labelled_samples
 from ..tasks.taskfile import load_task
+from . import describe
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
@@ -156,7 +157,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point."""
-    parser = argparse.ArgumentParser(prog='contact_state_demo', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='contact_state_demo', description=describe(__doc__))
     parser.add_argument('--params-file', type=Path, default=DEFAULT_PARAMS, help='node parameters')
     parser.add_argument('--task', default='block_in_corner.yaml',
                         help='task file for the node and the stream')

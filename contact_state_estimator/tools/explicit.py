@@ -13,7 +13,7 @@ from ..io.textfiles import write_text
 from ..tasks.geometric import explicit_from_geometric
 from ..tasks.taskfile import parse_yaml, read_text, task_from_dict
 from ..tasks.validation import Where
-from . import exit_code
+from . import describe, exit_code
 
 
 def explicit_text(path: str | Path) -> str:
@@ -33,7 +33,7 @@ def explicit_text(path: str | Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit code 2 for an invalid task file."""
-    parser = argparse.ArgumentParser(prog='contact_state_explicit', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='contact_state_explicit', description=describe(__doc__))
     parser.add_argument('task', help='task YAML file (geometric or explicit form)')
     parser.add_argument('-o', '--output', help='write here (default: standard output)')
     args = parser.parse_args(argv)

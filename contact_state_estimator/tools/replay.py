@@ -169,7 +169,8 @@ def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timelin
                         bool(batch.uninformative[i]), fused_names, estimate, probability))
             if timeline is not None:
                 timeline.add(chunk.stamp[ok], batch.compatible[ok],
-                             estimates[ok] if fusion is not None and fusion.tracker is not None else None)
+                             estimates[ok] if fusion is not None and fusion.tracker is not None else None,
+                             batch.minimal[ok], batch.wrench[ok])
             bar.update(len(chunk))
     return summary
 

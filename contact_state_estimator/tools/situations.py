@@ -20,7 +20,7 @@ from ..tasks.enumeration import exactly, feasible_situations, reachable_contacts
 from ..tasks.geometric import TOP_KEYS, parse_scene
 from ..tasks.taskfile import parse_yaml, read_text
 from ..tasks.validation import Where
-from . import exit_code
+from . import describe, exit_code
 
 #: Keys of the input that are copied to the output (the rest is generated).
 KEPT = ('task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction', 'domains')
@@ -62,7 +62,7 @@ def enumerate_task(path: str, max_contacts: int, out: TextIO) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit code 2 for an invalid task file."""
-    parser = argparse.ArgumentParser(prog='contact_state_situations', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='contact_state_situations', description=describe(__doc__))
     parser.add_argument('task', help='geometric task file (moving, static, uncertainty; contacts optional)')
     parser.add_argument('-o', '--output', help='write the generated task file here (default: standard output)')
     parser.add_argument('--max-contacts', type=int, default=4, help='largest situation to look for (default 4)')

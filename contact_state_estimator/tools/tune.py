@@ -29,7 +29,7 @@ from ..geometry.cones import FloatArray
 from ..io.bags import WrenchBag
 from ..io.paramsfile import load_params_file
 from ..io.textfiles import csv_records, open_text, write_text
-from . import ACCEPT_PARTIAL, check_picture_path, exit_code
+from . import ACCEPT_PARTIAL, check_picture_path, describe, exit_code
 
 #: The time base of bags, everywhere in the tools: the timeline, estimate windows, sweep labels.
 BAG_TIME_BASE = "the first message's header stamp (log-time order)"
@@ -270,29 +270,68 @@ def sweep_bag(bag: WrenchBag, config: EstimatorConfig, labels: list[Interval],
     return rows
 
 
-def plot_sweep(rows: list[SweepRow], path: str, title: str) -> None:
-    """Miss rate and ambiguity against the factor."""
+def sweep_figure(rows: list[SweepRow], title: str, recommended: SweepRow | None) -> Any:
+    """Miss rate and ambiguity against the factor (log axis, both y axes from zero), as a Figure."""
     import matplotlib  # noqa: PLC0415
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.ticker  # noqa: PLC0415
 
     fig, ax = plt.subplots(figsize=(7, 4))
     factors = [r.factor for r in rows]
-    ax.plot(factors, [r.miss_rate for r in rows], 'o-', color='C3', label='miss rate')
-    ax.set_xlabel('epsilon scale factor')
-    ax.set_ylabel('miss rate (true situation not compatible)', color='C3')
+    ax.plot(factors, [100 * r.miss_rate for r in rows], 'o-', color='C3', label='miss rate')
+    ax.set_xscale('log')
+    ax.set_xticks(factors, labels=[f'{f:g}' for f in factors])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel('epsilon scale factor (log axis)')
+    ax.set_ylabel('miss rate, % (true situation not compatible)', color='C3')
+    ax.set_ylim(0, max(100 * max(r.miss_rate for r in rows), 1e-9) * 1.1)
     other = ax.twinx()
     other.plot(factors, [r.ambiguity for r in rows], 's--', color='C0', label='ambiguity')
     other.set_ylabel('mean number of compatible situations', color='C0')
+    other.set_ylim(0, max(r.ambiguity for r in rows) * 1.1 or 1.0)
+    if recommended is not None:
+        ax.axvline(recommended.factor, color='k', ls=':', lw=1.2)
+        ax.annotate(f'recommended: {recommended.factor:g}', (recommended.factor, ax.get_ylim()[1] * 0.95),
+                    xytext=(4, 0), textcoords='offset points', fontsize=8, va='top')
     ax.set_title(title)
-    ax.grid(alpha=0.3)
+    ax.grid(alpha=0.3, which='both')
     fig.tight_layout()
+    return fig
+
+
+def plot_sweep(rows: list[SweepRow], path: str, title: str, recommended: SweepRow | None = None) -> None:
+    """Write :func:`sweep_figure` to ``path``."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig = sweep_figure(rows, title, recommended)
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
 #: A lowest miss rate up to this is taken for outliers (samples no resolution box explains).
 OUTLIER_RATE = 0.002
+
+
+def recommend(rows: list[SweepRow]) -> tuple[SweepRow | None, str]:
+    """The recommended row and why.
+
+    The smallest factor with no misses; or, when the misses that no factor
+    removes are few enough to be outliers, the smallest factor within half
+    the outlier rate of the lowest miss rate.
+    """
+    best = next((r for r in rows if r.misses == 0), None)
+    lowest = min(r.miss_rate for r in rows)
+    if best is not None:
+        return best, (f'factor {best.factor:g} (epsilon {best.eps[0]:.6g} {best.eps[1]:.6g} {best.eps[2]:.6g}), '
+                      f'the smallest with zero misses; ambiguity {best.ambiguity:.3f}')
+    if lowest <= OUTLIER_RATE:
+        knee = next(r for r in rows if r.miss_rate <= lowest + OUTLIER_RATE / 2)
+        return knee, (f'factor {knee.factor:g} (epsilon {knee.eps[0]:.6g} {knee.eps[1]:.6g} {knee.eps[2]:.6g}), '
+                      f'the smallest within {OUTLIER_RATE / 2:.2%} of the lowest miss rate ({lowest:.4f}: misses '
+                      f'that no factor removes are outliers, not resolution); ambiguity {knee.ambiguity:.3f}')
+    return None, (f'none of the factors gives zero misses (best miss rate {lowest:.4f}); try larger factors or '
+                  'check the model')
 
 
 def sweep(args: argparse.Namespace, out: TextIO) -> int:
@@ -323,28 +362,16 @@ def sweep(args: argparse.Namespace, out: TextIO) -> int:
               f'{r.misses:7d} {r.miss_rate:10.4f} {r.ambiguity:10.3f}', file=out)
     if rows[0].samples == 0:
         raise TaskError(f'{args.labels}: no sample of {args.bag} falls in a labelled interval')
-    best = next((r for r in rows if r.misses == 0), None)
-    lowest = min(r.miss_rate for r in rows)
-    if best is not None:
-        print(f'recommendation: factor {best.factor:g} (epsilon {best.eps[0]:.6g} {best.eps[1]:.6g} '
-              f'{best.eps[2]:.6g}), the smallest with zero misses; ambiguity {best.ambiguity:.3f}', file=out)
-    elif lowest <= OUTLIER_RATE:
-        knee = next(r for r in rows if r.miss_rate <= lowest + OUTLIER_RATE / 2)
-        print(f'recommendation: factor {knee.factor:g} (epsilon {knee.eps[0]:.6g} {knee.eps[1]:.6g} '
-              f'{knee.eps[2]:.6g}), the smallest within {OUTLIER_RATE / 2:.2%} of the lowest miss rate '
-              f'({lowest:.4f}: misses that no factor removes are outliers, not resolution); ambiguity '
-              f'{knee.ambiguity:.3f}', file=out)
-    else:
-        print(f'recommendation: none of the factors gives zero misses (best miss rate {lowest:.4f}); try '
-              'larger factors or check the model', file=out)
+    recommended, text = recommend(rows)
+    print(f'recommendation: {text}', file=out)
     if args.plot:
-        plot_sweep(rows, args.plot, f'{Path(args.bag).name}: {config.task.name}')
+        plot_sweep(rows, args.plot, f'{Path(args.bag).name}: {config.task.name}', recommended)
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``contact_state_tune``."""
-    parser = argparse.ArgumentParser(prog='contact_state_tune', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='contact_state_tune', description=describe(__doc__))
     sub = parser.add_subparsers(dest='command', required=True)
     est = sub.add_parser('estimate', help='noise, offset and drift of a no-contact recording')
     est.add_argument('source', help='bag, or CSV with fx,fy,tau (sensor axes, sign applied) or the six raw '

@@ -120,3 +120,39 @@ def test_bad_poses_are_counted_and_skipped(ros):
     probe.pose_pub.publish(bad)
     assert probe.spin_until(lambda: node.stats.bad_poses == 1)
     assert node.stats.poses == 0
+
+
+def test_markers_when_enabled(ros):
+    from rclpy.qos import QoSProfile
+    from visualization_msgs.msg import Marker, MarkerArray
+    node, probe = start(ros, **EPS, **{'markers.enabled': True})
+    probe.connect(node)
+    arrays = []
+    probe.node.create_subscription(MarkerArray, '/contact_state_estimator/markers', arrays.append, QoSProfile(depth=10))
+    assert probe.spin_until(lambda: node.count_publishers('/contact_state_estimator/markers') > 0)
+    send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])
+    assert probe.spin_until(lambda: bool(arrays), 5.0)
+    markers = arrays[-1].markers
+    assert markers[0].action == Marker.DELETEALL
+    drawn = markers[1:]
+    assert {m.header.frame_id for m in markers} == {'block'}
+    ids = [(m.ns, m.id) for m in drawn]
+    assert len(ids) == len(set(ids))
+    by_ns = {}
+    for m in drawn:
+        by_ns.setdefault(m.ns, []).append(m)
+    assert len(by_ns['parts']) == 3 and len(by_ns['contacts']) == 4 and len(by_ns['cones']) == 4
+    (force,) = by_ns['force']
+    assert force.type == Marker.ARROW and len(force.points) == 2
+    result = probe.results[-1]
+    active = {c for s in load_task(TASK).situations if s.name in result.minimal for c in s.contacts}
+    for m, contact in zip(by_ns['contacts'], [c.name for c in load_task(TASK).contacts]):
+        assert (m.color.g > 0.7) == (contact in active), contact
+    count = len(arrays)
+    probe.spin_until(lambda: False, 0.35)   # no new result: no new array
+    assert len(arrays) == count
+
+
+def test_no_markers_by_default(ros):
+    node, probe = start(ros, **EPS)
+    assert node._snapshot.view is None

@@ -159,3 +159,11 @@ def test_minimal_matches_its_definition_by_brute_force(seed):
         names = [task.situation_names[j] for j in compatible]
         assert task.minimal(names) == [task.situation_names[j] for j in expected]
     assert minimal.any(axis=1).sum() == flags.any(axis=1).sum()   # something compatible: something minimal
+
+
+@pytest.mark.parametrize('matrix', [np.eye(2), [[1, 2, 3]], np.zeros((3, 3)), [[np.nan] * 3] * 3, 'abc',
+                                    [[1, 0, 0], [0, 1, 0], [2, 0, 0]]])
+def test_seen_from_refuses_what_is_not_an_invertible_3x3(matrix):
+    task = load_task(CORNER.with_name('block_in_corner_explicit.yaml'))
+    with pytest.raises(TaskError, match='seen_from'):
+        task.seen_from(matrix)
