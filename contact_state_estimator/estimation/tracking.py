@@ -33,6 +33,7 @@ situation's posterior.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 import math
 from typing import Sequence
@@ -183,7 +184,15 @@ class Tracker:
             times[k] = self.time_in_estimate(stamp)
         return estimates, posteriors, times
 
+    def rehearsal(self) -> Tracker:
+        """A copy to run made-up samples through: its own state, this tracker's caches (warmed for both)."""
+        twin = copy.copy(self)
+        twin.reset()
+        return twin
+
     def carry_from(self, other: Tracker) -> None:
-        """Continue from ``other``'s state (same situations; new parameters)."""
+        """Continue from ``other``'s state (same situations; new parameters, or the same)."""
+        if other.settings == self.settings:   # the cached matrices depend on the task and the settings only
+            self._steps, self._likelihoods = other._steps, other._likelihoods
         self.belief = other.belief.copy()
         self.estimate, self.changed_at, self.last_stamp = other.estimate, other.changed_at, other.last_stamp

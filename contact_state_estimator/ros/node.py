@@ -8,6 +8,7 @@ all geometry lives in the library.
 from __future__ import annotations
 
 import contextlib
+import copy
 from dataclasses import dataclass
 import math
 import os
@@ -141,16 +142,35 @@ class _Snapshot:
         if previous is not None:
             fusion.carry_from(previous.fusion)
         estimates = EstimateEncoder(config.task.name, estimator.names)
-        estimates.encode_prefix(0, 0, config.frame_id, 0, 1.0, [0.0] * len(estimator.names), 0.0, [0], True, '')
-        for values in ([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3:
-            _, _, frame, six = decode_wrench(encode_wrench(0, 0, config.frame_id, values))
-            s = estimator.sample(six, frame)
-            if s.compatible is not None and s.minimal is not None:
-                encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
-        return cls(estimator, encoder,
-                   OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
-                                float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
-                   fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None)
+        snapshot = cls(estimator, encoder,
+                       OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
+                                    float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
+                       fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None)
+        snapshot.rehearse(config.frame_id)
+        return snapshot
+
+    def rehearse(self, frame_id: str) -> None:
+        """Run made-up samples through the single-sample path, publishing nothing and changing no state.
+
+        The tracker runs on a copy (that shares its caches).  Called when built, and again once the
+        node is whole (creating the node's entities evicts the warm caches).
+        """
+        fusion = copy.copy(self.fusion)
+        if self.fusion.tracker is not None:
+            fusion.tracker = self.fusion.tracker.rehearsal()
+        for k, values in enumerate(([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3):
+            _, _, frame, six = decode_wrench(encode_wrench(0, 0, frame_id, values))
+            s = self.estimator.sample(six, frame)
+            if s.compatible is None or s.minimal is None:
+                continue
+            self.encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
+            _ = s.key
+            if fusion.tracker is not None:
+                fused, used, note, estimate, time_in = fusion.update_one(s.compatible, k * 1e-3)
+                _ = fused.tobytes() + estimate.to_bytes(4, 'little')
+                belief = fusion.tracker.belief
+                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief.tolist(),
+                                             time_in, np.flatnonzero(fused).tolist(), used, note)
 
 
 class ContactStateEstimatorNode(Node):
@@ -193,6 +213,7 @@ class ContactStateEstimatorNode(Node):
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
+        self._snapshot.rehearse(self._config.frame_id)
         self._input.start()   # last: nothing may answer before the node is whole
 
     @property

@@ -148,3 +148,25 @@ def test_prior_penalises_contacts():
     task = Task('t', corner().contacts, [Situation('free', ()), Situation('one', ('v1_floor',)),
                                          Situation('two', ('v1_floor', 'v2_floor'))])
     np.testing.assert_allclose(prior(task, 0.5), np.array([4, 2, 1]) / 7)
+
+
+def test_a_rehearsal_leaves_the_tracker_alone_and_carrying_over_keeps_the_caches():
+    task = corner()
+    tracker = Tracker(task, TrackingSettings())
+    flags = flags_of(task, ['v1_on_floor', 'seated'])
+    tracker.step(flags, 0.0)
+    belief, stamp = tracker.belief.copy(), tracker.last_stamp
+    twin = tracker.rehearsal()
+    for k in range(1, 5):
+        twin.step(flags_of(task, ['seated']), k * 1e-3)
+    assert np.array_equal(tracker.belief, belief) and tracker.last_stamp == stamp
+    assert twin._steps is tracker._steps and round(1e-3, 6) in tracker._steps   # warmed for the tracker
+    same = Tracker(task, TrackingSettings())
+    same.carry_from(tracker)
+    assert same._steps is tracker._steps and np.array_equal(same.belief, belief)
+    other = Tracker(task, TrackingSettings(mean_dwell=0.1))
+    other.carry_from(tracker)
+    assert other._steps is not tracker._steps and not other._steps   # other settings: other matrices
+    expected = Tracker(task, TrackingSettings(mean_dwell=0.1))
+    expected.carry_from(tracker)
+    assert other.step(flags, 2e-3) == expected.step(flags, 2e-3)
