@@ -252,43 +252,64 @@ class EstimateEncoder:
         self._task = _string(task)
         self._names = [_string(n) for n in names]
         self._frames = SituationsEncoder(task, names)   # its bounded frame cache
+        self._heads: dict[tuple[str, int], bytes] = {}   #: (frame, estimate) -> bytes after the stamp
+        self._fused: dict[bytes, bytes] = {}             #: fused mask -> its string sequence
 
-    def encode_prefix(self, sec: int, nanosec: int, frame_id: str, estimate: int, probability: float,
-                      posterior: Sequence[float], time_in_estimate: float, fused: Sequence[int],
-                      configuration_used: bool, note: str) -> bytes:
-        """Everything but ``samples``; ``estimate`` and ``fused`` are situation indices."""
-        parts = [HEADER_LE, _STAMP.pack(sec, nanosec)]
-        position = 8
-        for chunk in (self._frames._frame(frame_id), self._task, self._names[estimate]):
-            pad = _pad(position, 4)
-            parts.append(b'\x00' * pad + chunk)
-            position += pad + len(chunk)
-        pad = _pad(position, 8)
-        parts.append(b'\x00' * pad + _DOUBLE.pack(probability))
-        position += pad + 8
-        pad = _pad(position, 4)
-        parts.append(b'\x00' * pad + _UINT32.pack(len(posterior)))
-        position += pad + 4
-        if len(posterior):
-            pad = _pad(position, 8)
-            parts.append(b'\x00' * pad + struct.pack(f'<{len(posterior)}d', *posterior))
-            position += pad + 8 * len(posterior)
-        pad = _pad(position, 8)
-        parts.append(b'\x00' * pad + _DOUBLE.pack(time_in_estimate))
-        position += pad + 8
-        parts.append(_UINT32.pack(len(fused)))   # 8-aligned after a double
-        position += 4
-        for index in fused:
+    def _head(self, frame_id: str, estimate: int) -> bytes:
+        """frame_id, task and estimate strings, and the padding before ``probability`` (8-aligned)."""
+        key = (frame_id, estimate)
+        cached = self._heads.get(key)
+        if cached is None:
+            parts, position = [], 8   # CDR offsets count from after the encapsulation header: the stamp
+            for chunk in (self._frames._frame(frame_id), self._task, self._names[estimate]):
+                pad = _pad(position, 4)
+                parts.append(b'\x00' * pad + chunk)
+                position += pad + len(chunk)
+            parts.append(b'\x00' * _pad(position, 8))
+            cached = b''.join(parts)
+            if len(self._heads) < CACHE_ENTRIES and len(frame_id) <= 256:
+                self._heads[key] = cached
+        return cached
+
+    def _fused_strings(self, fused: Sequence[int] | np.ndarray) -> bytes:
+        """``fused`` as a string sequence; it starts 8-aligned (after a double), so its bytes never vary."""
+        mask = fused.tobytes() if isinstance(fused, np.ndarray) and fused.dtype == np.bool_ else None
+        if mask is not None:
+            cached = self._fused.get(mask)
+            if cached is not None:
+                return cached
+            indices: list[int] = np.flatnonzero(fused).tolist()
+        else:
+            indices = [int(i) for i in fused]
+        parts, position = [_UINT32.pack(len(indices))], 4
+        for index in indices:
             chunk = self._names[index]
             pad = _pad(position, 4)
             parts.append(b'\x00' * pad + chunk)
             position += pad + len(chunk)
-        parts.append(b'\x01' if configuration_used else b'\x00')
-        position += 1
-        chunk = _string(note)
-        pad = _pad(position, 4)
-        parts.append(b'\x00' * pad + chunk)
-        return b''.join(parts)
+        out = b''.join(parts)
+        if mask is not None and len(self._fused) < CACHE_ENTRIES:
+            self._fused[mask] = out
+        return out
+
+    def encode_prefix(self, sec: int, nanosec: int, frame_id: str, estimate: int, probability: float,
+                      posterior: Sequence[float] | np.ndarray, time_in_estimate: float,
+                      fused: Sequence[int] | np.ndarray, configuration_used: bool, note: str) -> bytes:
+        """Everything but ``samples``.
+
+        ``estimate`` is a situation index; ``fused`` is a list of indices or a
+        boolean mask over the situations; ``posterior`` a sequence or an array.
+        """
+        values = np.asarray(posterior, dtype='<f8')
+        tail = self._fused_strings(fused)
+        note_bytes = _string(note) if note else _EMPTY_STRING
+        pad = _pad(len(tail) + 1, 4)   # the tail starts at a multiple of 8; the flag is one byte
+        # probability (8-aligned), the posterior's length, 4 bytes of padding (the doubles are 8-aligned
+        # whether or not there are any), the posterior, time_in_estimate (8-aligned after doubles).
+        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), self._head(frame_id, estimate),
+                         _PROBABILITY.pack(probability, len(values)), values.tobytes(),
+                         _DOUBLE.pack(time_in_estimate), tail, b'\x01' if configuration_used else b'\x00',
+                         b'\x00' * pad, note_bytes))
 
     @staticmethod
     def finish(prefix: bytes, samples: int) -> bytes:
@@ -297,3 +318,7 @@ class EstimateEncoder:
 
 
 _DOUBLE = struct.Struct('<d')
+_PROBABILITY = struct.Struct('<dI4x')
+_EMPTY_STRING = _string('')
+#: Bound of each per-encoder cache (entries; keys are short): beyond it, values are encoded afresh.
+CACHE_ENTRIES = 256

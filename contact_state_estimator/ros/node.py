@@ -169,8 +169,8 @@ class _Snapshot:
                 fused, used, note, estimate, time_in = fusion.update_one(s.compatible, k * 1e-3)
                 _ = fused.tobytes() + estimate.to_bytes(4, 'little')
                 belief = fusion.tracker.belief
-                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief.tolist(),
-                                             time_in, np.flatnonzero(fused).tolist(), used, note)
+                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
+                                             fused, used, note)
 
 
 class ContactStateEstimatorNode(Node):
@@ -375,8 +375,7 @@ class ContactStateEstimatorNode(Node):
         if snapshot.tracking:
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
             estimate_prefix = snapshot.estimates.encode_prefix(
-                sec, nanosec, frame, estimate, float(belief[estimate]), belief.tolist(), time_in,
-                np.flatnonzero(fused).tolist(), used, note)
+                sec, nanosec, frame, estimate, float(belief[estimate]), belief, time_in, fused, used, note)
         for emission in emissions:
             head = prefix if emission.row == 0 else snapshot.held
             self._output.publish(head + with_samples(emission.samples))
@@ -418,9 +417,9 @@ class ContactStateEstimatorNode(Node):
                 k = position[i]
                 e = int(fused.estimate[k])
                 return snapshot.estimates.encode_prefix(
-                    sec[i], nanosec[i], frames[i], e, float(fused.posterior[k, e]), fused.posterior[k].tolist(),
-                    float(fused.time_in_estimate[k]), np.flatnonzero(fused.fused[k]).tolist(),
-                    bool(fused.configuration_used[k]), fused.note[k])
+                    sec[i], nanosec[i], frames[i], e, float(fused.posterior[k, e]), fused.posterior[k],
+                    float(fused.time_in_estimate[k]), fused.fused[k], bool(fused.configuration_used[k]),
+                    fused.note[k])
         emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic(), extra)
         encode, publish = snapshot.encoder.encode_flags, self._output.publish
         wrenches = batch.wrench.tolist()

@@ -163,3 +163,9 @@ def test_encoded_estimates_deserialise_to_the_same_message(frame):
         assert len(data) == len(serialize_message(expected))   # same layout (padding bytes are unspecified)
         got = deserialize_message(data, ContactEstimate)
         assert got == expected
+        mask = np.zeros(len(names), dtype=bool)
+        mask[fused] = True
+        for _ in range(2):   # the node's form (a mask and an array; cached the second time): the same bytes
+            again = encoder.encode_prefix(sec, nanosec, frame, estimate, posterior[estimate], np.array(posterior),
+                                          time_in, mask, bool(k % 2), note)
+            assert EstimateEncoder.finish(again, samples) == data

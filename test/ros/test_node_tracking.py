@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -151,6 +152,17 @@ def test_markers_when_enabled(ros):
     count = len(arrays)
     probe.spin_until(lambda: False, 0.35)   # no new result: no new array
     assert len(arrays) == count
+    # Another state (nothing touching: no contact in minimal), sent as a burst: few arrays, same ids.
+    burst = [wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 'block', *stamp(0.1 + 1e-3 * k)) for k in range(200)]
+    start_time = time.monotonic()
+    send(node, probe, burst)
+    assert probe.spin_until(lambda: len(arrays) > count and list(probe.results[-1].minimal) == ['free'], 5.0)
+    probe.spin_until(lambda: False, 0.3)
+    elapsed = time.monotonic() - start_time
+    assert len(arrays) - count <= elapsed / 0.1 + 1   # at most 10 Hz
+    latest = arrays[-1].markers[1:]
+    assert [(m.ns, m.id) for m in latest] == [i for i in ids if i[0] != 'force']   # stable ids; no force: no arrow
+    assert all(m.color.g < 0.7 for m in latest if m.ns in ('contacts', 'cones'))
 
 
 def test_no_markers_by_default(ros):
