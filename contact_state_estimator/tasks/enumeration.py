@@ -54,23 +54,22 @@ def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
 def candidates(scene: Scene) -> Iterator[Candidate]:
     """Every vertex-edge and edge-vertex pair close enough to touch within the bounds (drawn distance)."""
     polygons = {MOVING: np.asarray(scene.moving), **{k: np.asarray(v) for k, v in scene.static.items()}}
-    moving = polygons[MOVING]
-    for part, poly in polygons.items():
-        if part == MOVING:
-            continue
+    for part in scene.static:
         reach = _reach(scene, part)
-        for v in range(len(moving)):                     # moving vertex on static edge
-            for e in range(len(poly)):
-                if _distance_to_segment(moving[v], poly[e], poly[(e + 1) % len(poly)]) <= reach:
-                    yield Candidate(contact_name((MOVING, v), (part, e)), (MOVING, v), (part, e),
-                                    _contact_geometry(contact_name((MOVING, v), (part, e)), (MOVING, v),
-                                                      (part, e), polygons))
-        for v in range(len(poly)):                       # static vertex on moving edge
-            for e in range(len(moving)):
-                if _distance_to_segment(poly[v], moving[e], moving[(e + 1) % len(moving)]) <= reach:
-                    yield Candidate(contact_name((part, v), (MOVING, e)), (part, v), (MOVING, e),
-                                    _contact_geometry(contact_name((part, v), (MOVING, e)), (part, v),
-                                                      (MOVING, e), polygons))
+        yield from _pairs(MOVING, part, polygons, reach)   # moving vertex on static edge
+        yield from _pairs(part, MOVING, polygons, reach)   # static vertex on moving edge
+
+
+def _pairs(vertex_part: str, edge_part: str, polygons: dict[str, FloatArray],
+           reach: float) -> Iterator[Candidate]:
+    """Each vertex of ``vertex_part`` against each edge of ``edge_part`` within ``reach`` (drawn pose)."""
+    vertices, edges = polygons[vertex_part], polygons[edge_part]
+    for v in range(len(vertices)):
+        for e in range(len(edges)):
+            if _distance_to_segment(vertices[v], edges[e], edges[(e + 1) % len(edges)]) <= reach:
+                vertex, edge = (vertex_part, v), (edge_part, e)
+                name = contact_name(vertex, edge)
+                yield Candidate(name, vertex, edge, _contact_geometry(name, vertex, edge, polygons))
 
 
 def reachable_contacts(scene: Scene) -> tuple[list[Candidate], Solver]:

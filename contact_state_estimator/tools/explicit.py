@@ -9,7 +9,7 @@ from typing import Any, Sequence
 
 import yaml
 
-from ..io.textfiles import write_text
+from ..io.textfiles import open_output
 from ..tasks.geometric import explicit_from_geometric
 from ..tasks.taskfile import parse_yaml, read_text, task_from_dict
 from ..tasks.validation import Where
@@ -40,10 +40,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     def run() -> int:
         text = explicit_text(args.task)
-        if args.output:
-            write_text(args.output, text, 'explicit task file')
-        else:
-            sys.stdout.write(text)
+        with open_output(args.output or None, 'explicit task file') as out:
+            out.write(text)
         return 0
 
     return exit_code(run)
