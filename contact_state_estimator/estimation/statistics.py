@@ -54,6 +54,7 @@ class Statistics:
     malformed: int = 0       #: messages that could not be decoded
     errors: int = 0          #: exceptions while handling messages
     published: int = 0
+    unsent: int = 0          #: results not encoded: contact_situations had no subscriber
     wakeups: int = 0
     poses: int = 0           #: poses received and solved
     bad_poses: int = 0       #: poses with NaN/inf or a zero quaternion
@@ -144,6 +145,7 @@ class Statistics:
                 ('empty results', str(self.empty)),
                 ('uninformative results', str(self.uninformative)),
                 ('results published', str(self.published)),
+                ('results not sent (no subscriber)', str(self.unsent)),
                 ('classification time mean, last period (us)', f'{window.mean * 1e6:.1f}'),
                 ('classification time max, last period (us)', f'{window.maximum * 1e6:.1f}'),
                 ('classification time mean, since start (us)', f'{self.time_total.mean * 1e6:.1f}'),

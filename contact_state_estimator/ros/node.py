@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import copy
 from dataclasses import dataclass
+import functools
 import math
 import os
 import struct
@@ -17,7 +18,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -120,8 +121,10 @@ class _Snapshot:
     fusion: Fusion
     estimates: EstimateEncoder
     view: SceneView | None = None   #: the live picture's shapes, when markers.enabled
-    held: bytes = b''          #: on_change: the run's latest unpublished result, without ``samples``
-    held_estimate: bytes = b''  #: ... and its estimate
+    #: on_change: the run's latest unpublished result, without ``samples``, and its estimate.  Kept
+    #: as what encodes them: a run's inputs are encoded only if the run's result is published.
+    held: Callable[[], bytes] | None = None
+    held_estimate: Callable[[], bytes] | None = None
 
     @property
     def tracking(self) -> bool:
@@ -208,6 +211,7 @@ class ContactStateEstimatorNode(Node):
         self._drawn: tuple[Any, Any, int, int] | None = None
         self._marker_timer = self.create_timer(MARKER_PERIOD, self._guarded(self.publish_markers))
         self._publish_task()
+        self._listening = (True, True)   #: contact_situations, contact_estimate subscribed
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
@@ -315,17 +319,40 @@ class ContactStateEstimatorNode(Node):
         if self._due('error'):
             self.get_logger().error(f'wrench input: {exc!r}')
 
+    def _listened(self) -> tuple[bool, bool]:
+        """Whether contact_situations and contact_estimate have subscribers (asked once per wake-up).
+
+        A topic nobody subscribes to is not encoded: the results still count, the on_change runs
+        and the tracker still advance, so a subscriber that comes later gets the next result.
+        """
+        listened = (self._output.get_subscription_count() > 0, self._estimate_pub.get_subscription_count() > 0)
+        self._listening = listened
+        return listened
+
+    def _send(self, situations: bytes | None, estimate: bytes | None, samples: int) -> None:
+        """Publish one result (and its estimate), the ``samples`` field appended; None: not listened to."""
+        if situations is not None:
+            self._output.publish(situations + with_samples(samples))
+            self.stats.published += 1
+        else:
+            self.stats.unsent += 1
+        if estimate is not None:
+            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+
     def _on_idle(self) -> None:
         snapshot = self._snapshot
         emission = snapshot.policy.flush(time.monotonic())
-        if emission is not None and snapshot.held:
-            self._output.publish(snapshot.held + with_samples(emission.samples))
-            if snapshot.held_estimate:
-                self._estimate_pub.publish(EstimateEncoder.finish(snapshot.held_estimate, emission.samples))
-            self.stats.published += 1
+        if emission is not None and snapshot.held is not None:
+            to_situations, to_estimate = self._listened()
+            held_estimate = snapshot.held_estimate
+            self._send(snapshot.held() if to_situations else None,
+                       held_estimate() if to_estimate and held_estimate is not None else None, emission.samples)
+        if emission is not None:
+            snapshot.held = snapshot.held_estimate = None
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
         """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
+        self._listened()
         if len(raw) <= SMALL_BATCH:
             for data in raw:
                 self._one(data)
@@ -359,32 +386,40 @@ class ContactStateEstimatorNode(Node):
             self._report_sample(s.status, frame, snapshot.estimator)
         if compatible is None or s.minimal is None:
             return
+        minimal, uninformative, wrench = s.minimal, s.uninformative, s.wrench
         if snapshot.view is not None:
-            self._latest = (s.minimal, s.wrench, sec, nanosec)
+            self._latest = (minimal, wrench, sec, nanosec)
         key = s.key
-        if snapshot.tracking:
+        tracking = snapshot.tracking
+        if tracking:
             stamp = sec + nanosec * 1e-9
             fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, stamp)
             key = key + fused.tobytes() + estimate.to_bytes(4, 'little')   # choose()'s key
-        emissions = snapshot.policy.step(key, time.monotonic())
-        if not emissions and not snapshot.policy.pending:
-            return
-        prefix = snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, s.minimal, s.uninformative,
-                                               s.wrench)
-        estimate_prefix = b''
-        if snapshot.tracking:
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
-            estimate_prefix = snapshot.estimates.encode_prefix(
-                sec, nanosec, frame, estimate, float(belief[estimate]), belief, time_in, fused, used, note)
+        emissions = snapshot.policy.step(key, time.monotonic())
+
+        def situations() -> bytes:
+            return snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, minimal, uninformative, wrench)
+
+        def estimated() -> bytes:
+            return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, float(belief[estimate]), belief,
+                                                    time_in, fused, used, note)
+        if not emissions:   # on_change, the run goes on: this input is its result so far
+            if snapshot.policy.pending:
+                snapshot.held, snapshot.held_estimate = situations, estimated if tracking else None
+            return
+        to_situations, to_estimate = self._listening
+        to_estimate = to_estimate and tracking
         for emission in emissions:
-            head = prefix if emission.row == 0 else snapshot.held
-            self._output.publish(head + with_samples(emission.samples))
-            if estimate_prefix:
-                held = estimate_prefix if emission.row == 0 else snapshot.held_estimate
-                self._estimate_pub.publish(EstimateEncoder.finish(held, emission.samples))
-        self.stats.published += len(emissions)
-        if snapshot.policy.pending:
-            snapshot.held, snapshot.held_estimate = prefix, estimate_prefix
+            if emission.row == 0:
+                self._send(situations() if to_situations else None, estimated() if to_estimate else None,
+                           emission.samples)
+            elif snapshot.held is not None:
+                held_estimate = snapshot.held_estimate
+                self._send(snapshot.held() if to_situations else None,
+                           held_estimate() if to_estimate and held_estimate is not None else None,
+                           emission.samples)
+        snapshot.held = snapshot.held_estimate = None   # after an emission the run has nothing pending
 
     def process_batch(self, force: Any, torque: Any, frames: list[str], sec: list[int],
                       nanosec: list[int]) -> None:
@@ -404,7 +439,7 @@ class ContactStateEstimatorNode(Node):
             last = int(rows[-1])
             self._latest = (batch.minimal[last], batch.wrench[last].tolist(), sec[last], nanosec[last])
         extra: list[bytes] | None = None
-        estimate_of: Any = None
+        estimate_of: Callable[[int], bytes] | None = None
         if snapshot.tracking and len(rows):
             stamps = np.asarray(sec, dtype=np.float64)[rows] + np.asarray(nanosec, dtype=np.float64)[rows] * 1e-9
             fused = snapshot.fusion.update(batch.compatible[rows], stamps)
@@ -421,22 +456,32 @@ class ContactStateEstimatorNode(Node):
                     float(fused.time_in_estimate[k]), fused.fused[k], bool(fused.configuration_used[k]),
                     fused.note[k])
         emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic(), extra)
-        encode, publish = snapshot.encoder.encode_flags, self._output.publish
+        encode = snapshot.encoder.encode_flags
         wrenches = batch.wrench.tolist()
+
+        def situations_of(i: int) -> bytes:
+            return encode(sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
+                          bool(batch.uninformative[i]), wrenches[i])
+        to_situations, to_estimate = self._listening
+        to_estimate = to_estimate and estimate_of is not None
         for emission in emissions:
             i = emission.row
-            prefix = snapshot.held if i < 0 else encode(
-                sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
-                bool(batch.uninformative[i]), wrenches[i])
-            publish(prefix + with_samples(emission.samples))
-            if estimate_of is not None:
-                head = snapshot.held_estimate if i < 0 else estimate_of(i)
-                self._estimate_pub.publish(EstimateEncoder.finish(head, emission.samples))
-        self.stats.published += len(emissions)
+            if i < 0:
+                if snapshot.held is None:
+                    continue
+                held_estimate = snapshot.held_estimate
+                self._send(snapshot.held() if to_situations else None,
+                           held_estimate() if to_estimate and held_estimate is not None else None,
+                           emission.samples)
+                snapshot.held = snapshot.held_estimate = None
+            else:
+                self._send(situations_of(i) if to_situations else None,
+                           estimate_of(i) if to_estimate and estimate_of is not None else None, emission.samples)
+        if emissions and snapshot.policy.pending == 0:
+            snapshot.held = snapshot.held_estimate = None
         if hold >= 0:
-            snapshot.held = encode(sec[hold], nanosec[hold], frames[hold], batch.compatible[hold],
-                                   batch.minimal[hold], bool(batch.uninformative[hold]), wrenches[hold])
-            snapshot.held_estimate = estimate_of(hold) if estimate_of is not None else b''
+            snapshot.held = functools.partial(situations_of, hold)
+            snapshot.held_estimate = functools.partial(estimate_of, hold) if estimate_of is not None else None
 
     def _report_sample(self, status: int, frame: str, estimator: Estimator) -> None:
         if status == NON_FINITE:
