@@ -82,19 +82,21 @@ def compatible_names(data: bytes) -> bytes:
     return b','.join(names)
 
 
-def receive(out: Path, idle: float) -> int:
+def receive(out: Path, idle: float, estimates: bool = False) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
     It drains its subscription raw in the node's own input loop (``WrenchInput`` is generic), so that
-    the receiver keeps up at 7 kHz; an executor callback per message would not.
+    the receiver keeps up at 7 kHz; an executor callback per message would not.  With ``estimates``
+    it also subscribes to contact_estimate (and counts them): the node then encodes and publishes both.
     """
     import rclpy
 
     from contact_state_estimator.ros.node import OUTPUT_QOS
     from contact_state_estimator.ros.wrench_input import WrenchInput
-    from contact_state_msgs.msg import ContactSituations
+    from contact_state_msgs.msg import ContactEstimate, ContactSituations
 
     rows: list[tuple[int, int, int]] = []
+    estimated = [0]
     sets: list[bytes] = []
     last = [time.monotonic()]
 
@@ -111,10 +113,18 @@ def receive(out: Path, idle: float) -> int:
     node = rclpy.create_node('node_bench_receiver')
     results = WrenchInput(node, ContactSituations, 'contact_situations', OUTPUT_QOS, on_batch, print)
     results.start()
+    if estimates:
+        def count(batch: list[bytes]) -> None:
+            estimated[0] += len(batch)
+        estimate_input = WrenchInput(node, ContactEstimate, 'contact_estimate', OUTPUT_QOS, count, print)
+        estimate_input.start()
     start = time.monotonic()
     while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
         time.sleep(0.05)
     results.stop()
+    if estimates:
+        estimate_input.stop()
+    Path(str(out) + '.estimates').write_text(f'{estimated[0]}')
     np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
     Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
     cpu = _self_cpu()
@@ -196,8 +206,9 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
-             coalesce: float = 0.0, tracking: bool = True) -> dict[str, Any]:
-    """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker."""
+             coalesce: float = 0.0, tracking: bool = True, estimates: bool = True) -> dict[str, Any]:
+    """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker;
+    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it)."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -216,7 +227,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         command = [sys.executable, __file__, '--echo']
     node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
-    receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)], env=env)
+    estimates = estimates and target == 'node' and tracking
+    receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
+                                + (['--estimates'] if estimates else []), env=env)
     setter = None
     rss: list[float] = []
     rclpy.init()
@@ -226,7 +239,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and (pub.get_subscription_count() == 0
-                                               or node.count_subscribers('contact_situations') == 0):
+                                               or node.count_subscribers('contact_situations') == 0
+                                               or (estimates and node.count_subscribers('contact_estimate') == 0)):
             time.sleep(0.1)
         for _ in range(20):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
@@ -291,6 +305,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'publisher_cpu_pct': 100 * (self1 - self0) / (wall1 - wall0),
               'receiver_cpu_s': float(Path(str(out) + '.cpu').read_text()),
               'rss0': rss0, 'rss1': rss1, 'rss': rss,
+              'estimates': int(Path(str(out) + '.estimates').read_text()),
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:
@@ -340,6 +355,8 @@ def first_sample() -> list[str]:
         t = time.perf_counter()
         node._one(data)
         steady = time.perf_counter() - t
+        if trial == 0:
+            gaps = _after_idle(node)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         out.append((after_start, after_set, steady))
@@ -348,7 +365,37 @@ def first_sample() -> list[str]:
             '| after start | after a parameter set | steady state |', '|---|---|---|',
             f'| {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |', '',
             'The kernel is built with each configuration (at start, and in the parameter set), not on the '
-            'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.']
+            'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.', '',
+            'The same path, warm (not a first sample), after the machine was idle for a while, beside a '
+            'fixed pure-Python loop (300 additions) as the machine\'s own reference (medians of 25):', '',
+            '| idle before the sample | single-sample path | pure-Python loop |', '|---|---|---|',
+            *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs |' for gap, path, loop in gaps]]
+
+
+def _after_idle(node: Any) -> list[tuple[float, float, float]]:
+    """(idle gap s, median µs of the single-sample path after it, median µs of a fixed loop after it)."""
+    from contact_state_estimator.io.cdr import encode_wrench
+
+    def loop() -> int:
+        total = 0
+        for i in range(300):
+            total += i
+        return total
+    out = []
+    for gap in (0.0, 0.0002, 0.001, 0.01, 0.05):
+        path, fixed = [], []
+        for k in range(30):
+            data = encode_wrench(10 + k, 0, 'block', [0.3, 4.0, 0.0, 0.0, 0.0, 0.16])
+            time.sleep(gap)
+            t = time.perf_counter()
+            node._one(data)
+            path.append(time.perf_counter() - t)
+            time.sleep(gap)
+            t = time.perf_counter()
+            loop()
+            fixed.append(time.perf_counter() - t)
+        out.append((gap, float(np.median(path[5:])) * 1e6, float(np.median(fixed[5:])) * 1e6))
+    return out
 
 
 def _row(label: str, r: dict[str, Any]) -> str:
@@ -375,22 +422,24 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         for rate in rates:
             lines += [f'### every_sample at {rate:,.0f} Hz ({2 * duration if rate <= 1000 else duration:g} s a run)',
                       '', *HEADER]
-            runs: dict[str, list[dict[str, Any]]] = {'node': [], 'node, tracking off': [], 'echo': []}
+            full, lean, off = 'node', 'node, no estimate subscriber', 'node, tracking off'
+            runs: dict[str, list[dict[str, Any]]] = {full: [], lean: [], off: [], 'echo': []}
             seconds = 2 * duration if rate <= 1000 else duration   # 1 kHz: 60 s by default, 7 kHz: 30 s
             for k in range(repeats):
                 for target in runs:
                     r = run_case(rate, seconds, 'echo' if target == 'echo' else 'node',
-                                 tracking=target == 'node')
+                                 tracking=target in (full, lean), estimates=target == full)
                     runs[target].append(r)
                     lines.append(_row(f'{target} run {k + 1}', r))
             med = {t: float(np.median([r['us_per_msg'] for r in rs])) for t, rs in runs.items()}
             p99 = {t: float(np.median([r['p99_ms'] for r in rs])) for t, rs in runs.items()}
-            off = 'node, tracking off'
-            lines += ['', f'Medians: node {med["node"]:.0f} µs/msg ({med[off]:.0f} without tracking), echo '
-                          f'{med["echo"]:.0f} µs/msg (ratio {med["node"] / max(med["echo"], 1e-9):.2f}); '
-                          f'latency p99 node {p99["node"]:.2f} ms ({p99[off]:.2f} ms), echo {p99["echo"]:.2f} ms; '
-                          f'drops node {[r["drops"] for r in runs["node"]]}, without tracking '
-                          f'{[r["drops"] for r in runs[off]]}, echo {[r["drops"] for r in runs["echo"]]}.', '']
+            lines += ['', f'Medians: node {med[full]:.0f} µs/msg ({med[lean]:.0f} with nobody on contact_estimate, '
+                          f'{med[off]:.0f} without tracking), echo {med["echo"]:.0f} µs/msg (ratio '
+                          f'{med[full] / max(med["echo"], 1e-9):.2f}); latency p99 node {p99[full]:.2f} ms '
+                          f'({p99[lean]:.2f} ms, {p99[off]:.2f} ms), echo {p99["echo"]:.2f} ms; drops node '
+                          f'{[r["drops"] for r in runs[full]]}, {[r["drops"] for r in runs[lean]]}, '
+                          f'{[r["drops"] for r in runs[off]]}, echo {[r["drops"] for r in runs["echo"]]}; '
+                          f'estimates received (node) {[r["estimates"] for r in runs[full]]}.', '']
     if 'coalesce' in cases:
         lines += ['### every_sample at 7,000 Hz with input.coalesce 1 ms', '', *HEADER]
         for k in range(repeats):
@@ -400,8 +449,9 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines += ['### on_change at 7,000 Hz (held contacts: four pushes of 100 ms in turn)', '', *HEADER]
         for k in range(repeats):
             lines.append(_row(f'node run {k + 1}', run_case(7000.0, duration, 'node', 'on_change', steady=True)))
-            lines.append(_row(f'node, input.coalesce 1 ms, run {k + 1}',
-                              run_case(7000.0, duration, 'node', 'on_change', steady=True, coalesce=0.001)))
+            for coalesce in (0.001, 0.002):
+                lines.append(_row(f'node, input.coalesce {coalesce * 1e3:g} ms, run {k + 1}',
+                                  run_case(7000.0, duration, 'node', 'on_change', steady=True, coalesce=coalesce)))
             lines.append(_row(f'node every_sample run {k + 1}', run_case(7000.0, duration, 'node', steady=True)))
         lines.append('')
     if 'params' in cases:
@@ -433,11 +483,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
     parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'first', 'rss'])
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
+    parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
-        return receive(args.receive, idle=3.0)
+        return receive(args.receive, idle=3.0, estimates=args.estimates)
     if args.echo:
         return echo()
     if args.set_params:
