@@ -89,7 +89,10 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     the receiver keeps up at 7 kHz; an executor callback per message would not.  With ``estimates``
     it also subscribes to contact_estimate (and counts them): the node then encodes and publishes both.
     """
+    from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
+    from rclpy.qos import QoSProfile
+    from rclpy.serialization import deserialize_message
 
     from contact_state_estimator.ros.node import OUTPUT_QOS
     from contact_state_estimator.ros.wrench_input import WrenchInput
@@ -97,6 +100,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
 
     rows: list[tuple[int, int, int]] = []
     estimated = [0]
+    taken = [-1]   #: the node's own count of samples received, from its latest diagnostics
     sets: list[bytes] = []
     last = [time.monotonic()]
 
@@ -113,6 +117,14 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     node = rclpy.create_node('node_bench_receiver')
     results = WrenchInput(node, ContactSituations, 'contact_situations', OUTPUT_QOS, on_batch, print)
     results.start()
+    def on_diagnostics(batch: list[bytes]) -> None:
+        for data in batch:
+            for status in deserialize_message(data, DiagnosticArray).status:
+                for kv in status.values:
+                    if kv.key == 'samples received':
+                        taken[0] = int(kv.value)
+    diagnostics = WrenchInput(node, DiagnosticArray, '/diagnostics', QoSProfile(depth=10), on_diagnostics, print)
+    diagnostics.start()
     if estimates:
         def count(batch: list[bytes]) -> None:
             estimated[0] += len(batch)
@@ -122,6 +134,8 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
         time.sleep(0.05)
     results.stop()
+    diagnostics.stop()
+    Path(str(out) + '.received').write_text(f'{taken[0]}')
     if estimates:
         estimate_input.stop()
     Path(str(out) + '.estimates').write_text(f'{estimated[0]}')
@@ -306,6 +320,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'receiver_cpu_s': float(Path(str(out) + '.cpu').read_text()),
               'rss0': rss0, 'rss1': rss1, 'rss': rss,
               'estimates': int(Path(str(out) + '.estimates').read_text()),
+              # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
+              'node_received': max(int(Path(str(out) + '.received').read_text()) - 20, -1),
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:
@@ -398,9 +414,17 @@ def _after_idle(node: Any) -> list[tuple[float, float, float]]:
     return out
 
 
+def _drops(r: dict[str, Any]) -> str:
+    """Drops, and where: before the node (its input queue) or after it (results not received)."""
+    if not r['drops'] or r.get('node_received', -1) < 0:
+        return f'{r["drops"]:,}'
+    before = r['sent'] - r['node_received']
+    return f'{r["drops"]:,} ({before:,} in, {r["drops"] - before:,} out)'
+
+
 def _row(label: str, r: dict[str, Any]) -> str:
     return (f'| {label} | {r["rate"]:,.0f} Hz ({r["achieved"]:,.0f}) | {r["sent"]:,} | {r["messages"]:,} | '
-            f'{r["accounted"]:,} | {r["drops"]:,} | {r["p50_ms"]:.2f} ms | {r["p99_ms"]:.2f} ms | '
+            f'{r["accounted"]:,} | {_drops(r)} | {r["p50_ms"]:.2f} ms | {r["p99_ms"]:.2f} ms | '
             f'{r["cpu_pct"]:.0f} % ({r["us_per_msg"]:.0f} µs/msg) | {r["publisher_cpu_pct"]:.0f} % | '
             f'{r["receiver_cpu_s"]:.1f} s | {r["rss0"]:.0f} → {r["rss1"]:.0f} MiB |')
 
@@ -417,7 +441,9 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
              f'Publisher (this process), node or echo, and receiver share 2 cores; {duration:g} s per run, '
              f'{repeats} runs per case, node and echo interleaved; latency is result arrival minus the header '
-             'stamp set at publish (one clock). "inputs accounted" sums the results\' `samples`.', '']
+             'stamp set at publish (one clock). "inputs accounted" sums the results\' `samples`. Drops are '
+             'split into "in" (lost before the node: sent minus the samples its diagnostics counted) and '
+             '"out" (classified, but the results did not reach the receiver).', '']
     if 'rate' in cases:
         for rate in rates:
             lines += [f'### every_sample at {rate:,.0f} Hz ({2 * duration if rate <= 1000 else duration:g} s a run)',
