@@ -339,16 +339,19 @@ class ContactStateEstimatorNode(Node):
         if estimate is not None:
             self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
 
+    def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
+        """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
+        held, held_estimate = snapshot.held, snapshot.held_estimate
+        snapshot.held = snapshot.held_estimate = None
+        if held is not None:
+            self._send(held() if to_situations else None,
+                       held_estimate() if to_estimate and held_estimate is not None else None, samples)
+
     def _on_idle(self) -> None:
         snapshot = self._snapshot
         emission = snapshot.policy.flush(time.monotonic())
-        if emission is not None and snapshot.held is not None:
-            to_situations, to_estimate = self._listened()
-            held_estimate = snapshot.held_estimate
-            self._send(snapshot.held() if to_situations else None,
-                       held_estimate() if to_estimate and held_estimate is not None else None, emission.samples)
         if emission is not None:
-            snapshot.held = snapshot.held_estimate = None
+            self._send_held(snapshot, emission.samples, *self._listened())
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
         """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
@@ -414,11 +417,8 @@ class ContactStateEstimatorNode(Node):
             if emission.row == 0:
                 self._send(situations() if to_situations else None, estimated() if to_estimate else None,
                            emission.samples)
-            elif snapshot.held is not None:
-                held_estimate = snapshot.held_estimate
-                self._send(snapshot.held() if to_situations else None,
-                           held_estimate() if to_estimate and held_estimate is not None else None,
-                           emission.samples)
+            else:
+                self._send_held(snapshot, emission.samples, to_situations, to_estimate)
         snapshot.held = snapshot.held_estimate = None   # after an emission the run has nothing pending
 
     def process_batch(self, force: Any, torque: Any, frames: list[str], sec: list[int],
@@ -467,13 +467,7 @@ class ContactStateEstimatorNode(Node):
         for emission in emissions:
             i = emission.row
             if i < 0:
-                if snapshot.held is None:
-                    continue
-                held_estimate = snapshot.held_estimate
-                self._send(snapshot.held() if to_situations else None,
-                           held_estimate() if to_estimate and held_estimate is not None else None,
-                           emission.samples)
-                snapshot.held = snapshot.held_estimate = None
+                self._send_held(snapshot, emission.samples, to_situations, to_estimate)
             else:
                 self._send(situations_of(i) if to_situations else None,
                            estimate_of(i) if to_estimate and estimate_of is not None else None, emission.samples)
