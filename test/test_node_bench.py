@@ -1,0 +1,51 @@
+"""The node benchmark runs end to end (a smoke run in its own process: no timings are asserted).
+
+Three processes as in ``make bench``: the publisher (the subprocess below), the node or the echo,
+and the receiver; short runs at a rate every machine keeps up with.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SCRIPT = """
+import json, sys
+sys.path.insert(0, 'benchmarks')
+import node_bench as nb
+out = {}
+for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
+                      ('lean', dict(target='node', estimates=False)),
+                      ('echo', dict(target='echo'))):
+    r = nb.run_case(500.0, 1.0, **kwargs)
+    out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received')}
+    out[label]['row'] = nb._row(label, r)
+out['first'] = nb.first_sample()
+print(json.dumps(out))
+"""
+
+
+def test_node_benchmark_smoke():
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    done = subprocess.run([sys.executable, '-c', SCRIPT], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    node, lean, echo = out['node'], out['lean'], out['echo']
+    for r in (node, lean, echo):   # 500 inputs fit in the queues: every one is accounted for
+        assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
+        assert r['row'].count('|') == 13
+    # on_change: few results, each standing for its run; the estimates come with them (and with
+    # the results of the 20 warm-up inputs, which the receiver does not count)
+    assert node['node_received'] == 500 and node['messages'] < node['accounted']
+    assert node['messages'] < node['estimates'] <= node['messages'] + 20
+    assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
+    assert echo['node_received'] == -1   # the echo has no diagnostics
+    first = '\n'.join(out['first'])
+    assert '| after start | after a parameter set | steady state |' in first
+    assert '| 50 ms |' in first
