@@ -42,7 +42,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
-WARM_UP = 2**31 - 1
+WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
+WARM_UPS = 20             #: warm-up inputs before each run
 TAU = (0.000665, 0.0025)   #: the two epsilon.tau values of the params case
 
 
@@ -256,7 +257,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                                or node.count_subscribers('contact_situations') == 0
                                                or (estimates and node.count_subscribers('contact_estimate') == 0)):
             time.sleep(0.1)
-        for _ in range(20):
+        for _ in range(WARM_UPS):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
             time.sleep(0.1)
         if params_rate:
@@ -321,7 +322,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'rss0': rss0, 'rss1': rss1, 'rss': rss,
               'estimates': int(Path(str(out) + '.estimates').read_text()),
               # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
-              'node_received': max(int(Path(str(out) + '.received').read_text()) - 20, -1),
+              'node_received': max(int(Path(str(out) + '.received').read_text()) - WARM_UPS, -1),
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:

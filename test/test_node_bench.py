@@ -26,6 +26,7 @@ for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received')}
     out[label]['row'] = nb._row(label, r)
 out['first'] = nb.first_sample()
+out['warm_ups'] = nb.WARM_UPS
 print(json.dumps(out))
 """
 
@@ -41,9 +42,9 @@ def test_node_benchmark_smoke():
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
     # on_change: few results, each standing for its run; the estimates come with them (and with
-    # the results of the 20 warm-up inputs, which the receiver does not count)
+    # the results of the warm-up inputs, which the receiver does not count)
     assert node['node_received'] == 500 and node['messages'] < node['accounted']
-    assert node['messages'] < node['estimates'] <= node['messages'] + 20
+    assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
     first = '\n'.join(out['first'])

@@ -50,7 +50,8 @@ def describe(doc: str | None) -> str:
 
     ```contact_state_demo``: run ...`` becomes ``run ...`` (the program name is printed by argparse).
     """
-    first = (doc or '').strip().splitlines()[0] if doc else ''
+    lines = (doc or '').strip().splitlines()
+    first = lines[0] if lines else ''
     first = re.sub(r'^``[^`]+``:\s*', '', first)
     text = first.replace('``', '')
     return text[:1].upper() + text[1:]
