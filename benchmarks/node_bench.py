@@ -362,6 +362,7 @@ def first_sample() -> list[str]:
         rclpy.init(context=context)
         node = ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter('task_file', value=str(TASK))])
+        node._to_situations = node._to_estimate = True   # time the whole path, as if both topics had subscribers
         t = time.perf_counter()
         node._one(data)
         after_start = time.perf_counter() - t

@@ -48,8 +48,6 @@ from ..tasks.task import Task
 PENALTY_STEP = 1e-3
 #: Longest time step (s): a gap in the input counts as at most this long.
 MAX_STEP = 1.0
-#: Step lengths whose matrices are kept (a sensor's steps take a few values; jitter adds some).
-STEP_CACHE = 256
 #: A posterior summing below this (every situation ruled out many times) restarts from the prior.
 UNDERFLOW = 1e-200
 
@@ -91,11 +89,9 @@ class Tracker:
         self.prior = prior(task, settings.contact_penalty)
         # The likelihood of a sample: the prior's weight where compatible (a situation with more contacts
         # spreads its wrenches wider, so a sample that fits both is more likely under the simpler one),
-        # leak times that where not.
-        self._contacts = np.array([len(s.contacts) for s in task.situations], dtype=np.float64)
-        self._steps: dict[float, FloatArray] = {}
-        self._likelihoods: dict[float, tuple[FloatArray, FloatArray]] = {}
-        self._rate = -math.log(settings.contact_penalty) / PENALTY_STEP if settings.contact_penalty > 0 else math.inf
+        # leak times that where not.  Kept as the weight over one second, raised to each step's dt.
+        contacts = np.array([len(s.contacts) for s in task.situations], dtype=np.float64)
+        self._per_second: FloatArray = np.power(settings.contact_penalty, contacts / PENALTY_STEP)
         allowed = successors(task)
         # Moving from i to j has weight prior[j] / Z with one Z for every i (the largest row sum): the
         # chain is then reversible with the prior as its stationary law (prior[i] P[i, j] is symmetric
@@ -117,20 +113,26 @@ class Tracker:
 
     def step(self, fused: BoolArray | Sequence[bool], stamp: float) -> int:
         """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate's index."""
+        belief = self.belief
         if self.last_stamp is None:
-            predicted = self.belief
+            predicted = belief
             self.changed_at = stamp
             dt = 0.0
         else:
+            # Carried dt forward: stay * belief + (1 - stay) * belief @ move, with no matrix per step
+            # length (sensor stamps jitter, so step lengths rarely repeat).
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
-            predicted = self._predict(dt)
+            stay = math.exp(-dt / self.settings.mean_dwell)
+            predicted = belief @ self._move
+            predicted *= 1.0 - stay
+            predicted += stay * belief
         self.last_stamp = stamp
-        compatible, leaking = self._weights(dt)
-        posterior = np.where(fused, compatible, leaking)
-        posterior *= predicted
+        weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
+        likelihood = np.where(fused, weight, weight * self.settings.leak)
+        posterior = likelihood * predicted
         total = float(posterior.sum())
         if not total > UNDERFLOW:
-            posterior = self.prior * np.where(fused, compatible, leaking)
+            posterior = self.prior * likelihood
             total = float(posterior.sum())
         posterior /= total
         self.belief = posterior
@@ -139,28 +141,6 @@ class Tracker:
             self.estimate = estimate
             self.changed_at = stamp
         return estimate
-
-    def _predict(self, dt: float) -> FloatArray:
-        """The belief carried ``dt`` forward by the transitions (one matrix per step length, cached)."""
-        key = round(dt, 6)   # stamps jitter: steps within 0.5 us share a matrix
-        step = self._steps.get(key)
-        if step is None:
-            stay = math.exp(-dt / self.settings.mean_dwell)
-            step = stay * np.eye(len(self.prior)) + (1.0 - stay) * self._move
-            if len(self._steps) < STEP_CACHE:
-                self._steps[key] = step
-        return np.asarray(self.belief @ step)
-
-    def _weights(self, dt: float) -> tuple[FloatArray, FloatArray]:
-        """(likelihood where compatible, where not) for a step of ``dt`` (cached)."""
-        key = round(dt, 6)
-        pair = self._likelihoods.get(key)
-        if pair is None:
-            weight = np.exp(-self._rate * dt * self._contacts) if dt > 0 else np.ones(len(self.prior))
-            pair = (weight, weight * self.settings.leak)
-            if len(self._likelihoods) < STEP_CACHE:
-                self._likelihoods[key] = pair
-        return pair
 
     @property
     def probability(self) -> float:
@@ -185,14 +165,12 @@ class Tracker:
         return estimates, posteriors, times
 
     def rehearsal(self) -> Tracker:
-        """A copy to run made-up samples through: its own state, this tracker's caches (warmed for both)."""
+        """A copy to run made-up samples through (to warm the code path): its own state, the same model."""
         twin = copy.copy(self)
         twin.reset()
         return twin
 
     def carry_from(self, other: Tracker) -> None:
         """Continue from ``other``'s state (same situations; new parameters, or the same)."""
-        if other.settings == self.settings:   # the cached matrices depend on the task and the settings only
-            self._steps, self._likelihoods = other._steps, other._likelihoods
         self.belief = other.belief.copy()
         self.estimate, self.changed_at, self.last_stamp = other.estimate, other.changed_at, other.last_stamp

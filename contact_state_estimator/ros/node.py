@@ -25,6 +25,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -197,8 +198,13 @@ class ContactStateEstimatorNode(Node):
         self._tare_lock = threading.Lock()
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS)
-        self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS)
+        # Whether contact_situations and contact_estimate have subscribers: kept by the publishers' matched
+        # events (on the executor), read by the input thread.
+        self._to_situations = self._to_estimate = False
+        self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS, event_callbacks=(
+            PublisherEventCallbacks(matched=self._guarded(self._on_situations_matched))))
+        self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS, event_callbacks=(
+            PublisherEventCallbacks(matched=self._guarded(self._on_estimate_matched))))
         self._task_pub = self.create_publisher(TaskDescription, TASK_TOPIC, TASK_QOS)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.create_service(Trigger, TARE_SERVICE, self._on_tare)
@@ -211,7 +217,8 @@ class ContactStateEstimatorNode(Node):
         self._drawn: tuple[Any, Any, int, int] | None = None
         self._marker_timer = self.create_timer(MARKER_PERIOD, self._guarded(self.publish_markers))
         self._publish_task()
-        self._listening = (True, True)   #: contact_situations, contact_estimate subscribed
+        self._on_situations_matched()   # (a subscriber matched before the events were set up)
+        self._on_estimate_matched()
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
@@ -319,15 +326,20 @@ class ContactStateEstimatorNode(Node):
         if self._due('error'):
             self.get_logger().error(f'wrench input: {exc!r}')
 
-    def _listened(self) -> tuple[bool, bool]:
-        """Whether contact_situations and contact_estimate have subscribers (asked once per wake-up).
+    def _on_situations_matched(self, info: Any = None) -> None:
+        self._to_situations = self._output.get_subscription_count() > 0
+
+    def _on_estimate_matched(self, info: Any = None) -> None:
+        self._to_estimate = self._estimate_pub.get_subscription_count() > 0
+
+    @property
+    def listening(self) -> tuple[bool, bool]:
+        """Whether contact_situations and contact_estimate have subscribers (as the matched events last said).
 
         A topic nobody subscribes to is not encoded: the results still count, the on_change runs
         and the tracker still advance, so a subscriber that comes later gets the next result.
         """
-        listened = (self._output.get_subscription_count() > 0, self._estimate_pub.get_subscription_count() > 0)
-        self._listening = listened
-        return listened
+        return self._to_situations, self._to_estimate
 
     def _send(self, situations: bytes | None, estimate: bytes | None, samples: int) -> None:
         """Publish one result (and its estimate), the ``samples`` field appended; None: not listened to."""
@@ -351,11 +363,10 @@ class ContactStateEstimatorNode(Node):
         snapshot = self._snapshot
         emission = snapshot.policy.flush(time.monotonic())
         if emission is not None:
-            self._send_held(snapshot, emission.samples, *self._listened())
+            self._send_held(snapshot, emission.samples, self._to_situations, self._to_estimate)
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
         """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
-        self._listened()
         if len(raw) <= SMALL_BATCH:
             for data in raw:
                 self._one(data)
@@ -411,8 +422,7 @@ class ContactStateEstimatorNode(Node):
             if snapshot.policy.pending:
                 snapshot.held, snapshot.held_estimate = situations, estimated if tracking else None
             return
-        to_situations, to_estimate = self._listening
-        to_estimate = to_estimate and tracking
+        to_situations, to_estimate = self._to_situations, self._to_estimate and tracking
         for emission in emissions:
             if emission.row == 0:
                 self._send(situations() if to_situations else None, estimated() if to_estimate else None,
@@ -462,8 +472,7 @@ class ContactStateEstimatorNode(Node):
         def situations_of(i: int) -> bytes:
             return encode(sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
                           bool(batch.uninformative[i]), wrenches[i])
-        to_situations, to_estimate = self._listening
-        to_estimate = to_estimate and estimate_of is not None
+        to_situations, to_estimate = self._to_situations, self._to_estimate and estimate_of is not None
         for emission in emissions:
             i = emission.row
             if i < 0:

@@ -150,7 +150,7 @@ def test_prior_penalises_contacts():
     np.testing.assert_allclose(prior(task, 0.5), np.array([4, 2, 1]) / 7)
 
 
-def test_a_rehearsal_leaves_the_tracker_alone_and_carrying_over_keeps_the_caches():
+def test_a_rehearsal_leaves_the_tracker_alone_and_carrying_over_keeps_the_state():
     task = corner()
     tracker = Tracker(task, TrackingSettings())
     flags = flags_of(task, ['v1_on_floor', 'seated'])
@@ -160,13 +160,47 @@ def test_a_rehearsal_leaves_the_tracker_alone_and_carrying_over_keeps_the_caches
     for k in range(1, 5):
         twin.step(flags_of(task, ['seated']), k * 1e-3)
     assert np.array_equal(tracker.belief, belief) and tracker.last_stamp == stamp
-    assert twin._steps is tracker._steps and round(1e-3, 6) in tracker._steps   # warmed for the tracker
-    same = Tracker(task, TrackingSettings())
-    same.carry_from(tracker)
-    assert same._steps is tracker._steps and np.array_equal(same.belief, belief)
     other = Tracker(task, TrackingSettings(mean_dwell=0.1))
     other.carry_from(tracker)
-    assert other._steps is not tracker._steps and not other._steps   # other settings: other matrices
+    assert np.array_equal(other.belief, belief) and other.last_stamp == stamp
     expected = Tracker(task, TrackingSettings(mean_dwell=0.1))
-    expected.carry_from(tracker)
+    expected.step(flags, 0.0)
+    expected.belief = belief.copy()
     assert other.step(flags, 2e-3) == expected.step(flags, 2e-3)
+    np.testing.assert_array_equal(other.belief, expected.belief)
+
+
+def test_jittered_steps_each_use_their_own_length():
+    """Sensor stamps jitter: every step is carried by its own dt (no step length is shared or cached)."""
+    task = corner()
+    settings = TrackingSettings(mean_dwell=0.01)
+    rng = np.random.default_rng(3)
+    stamps = np.cumsum(rng.uniform(0.0008, 0.0012, 400))
+    flags = rng.uniform(size=(400, len(task.situations))) < 0.5
+    tracker = Tracker(task, settings)
+    move = tracker._move
+    belief = tracker.prior.copy()
+    n = np.array([len(s.contacts) for s in task.situations], dtype=float)
+    for k in range(400):
+        tracker.step(flags[k], float(stamps[k]))
+        if k:
+            dt = stamps[k] - stamps[k - 1]
+            stay = math.exp(-dt / settings.mean_dwell)
+            belief = belief @ (stay * np.eye(len(belief)) + (1 - stay) * move)
+        else:
+            dt = 0.0
+        like = np.where(flags[k], 1.0, settings.leak) * settings.contact_penalty ** (n * dt / PENALTY_STEP)
+        belief = belief * like / (belief * like).sum()
+        np.testing.assert_allclose(tracker.belief, belief, rtol=1e-12, atol=1e-300)
+
+
+def test_a_penalty_of_zero_rules_out_every_contact():
+    """contact_penalty 0 (the library allows it; the node parameter does not): only free situations remain."""
+    task = corner()
+    tracker = Tracker(task, TrackingSettings(contact_penalty=0.0))
+    everything = np.ones(len(task.situations), dtype=bool)
+    for k in range(3):
+        tracker.step(everything, k * 1e-3)
+        assert np.isfinite(tracker.belief).all() and tracker.belief.sum() == pytest.approx(1.0)
+    free = [i for i, s in enumerate(task.situations) if not s.contacts]
+    assert tracker.estimate in free

@@ -49,7 +49,9 @@ def reference(node, rows):
 def drop_subscription(probe, node, topic: str, publisher) -> None:
     sub = next(s for s in probe.node.subscriptions if s.topic_name == f'/{topic}')
     probe.node.destroy_subscription(sub)
-    assert probe.spin_until(lambda: publisher.get_subscription_count() == 0), f'{topic} still subscribed'
+    which = 0 if topic == 'contact_situations' else 1   # and the node's matched event seen
+    assert probe.spin_until(lambda: publisher.get_subscription_count() == 0 and not node.listening[which]), \
+        f'{topic} still subscribed'
 
 
 def index_of(rows, msg) -> int:
@@ -99,7 +101,7 @@ def test_an_unsubscribed_estimate_is_not_encoded_and_a_late_subscriber_gets_the_
     assert len(send(node, probe, msgs(first))) == len(first)
     assert encoded == [] and probe.estimates == []
     probe.node.create_subscription(ContactEstimate, 'contact_estimate', probe.estimates.append, RELIABLE)
-    assert probe.spin_until(lambda: node._estimate_pub.get_subscription_count() > 0)
+    assert probe.spin_until(lambda: node.listening[1])
     send(node, probe, msgs(later))
     assert probe.spin_until(lambda: len(probe.estimates) >= len(later))
     assert len(encoded) == len(later)
@@ -121,7 +123,7 @@ def test_results_nobody_subscribes_to_are_counted_not_sent(ros):
     values = dict(node.stats.report(node.config, 0.0)[2])
     assert values['results published'] == '0' and values['results not sent (no subscriber)'] == '4'
     probe.node.create_subscription(ContactSituations, 'contact_situations', probe.results.append, RELIABLE)
-    assert probe.spin_until(lambda: node._output.get_subscription_count() > 0)
+    assert probe.spin_until(lambda: node.listening[0])
     results = send(node, probe, msgs(inputs('BA', t0=51)))
     assert [r.header.stamp.sec for r in results] == [51, 51] and node.stats.published == 2
     assert np.isclose(results[0].wrench[2], B[2])

@@ -175,4 +175,3 @@ def test_the_start_up_rehearsal_leaves_no_trace(ros):
     tracker = node._snapshot.fusion.tracker
     assert tracker.last_stamp is None and np.array_equal(tracker.belief, tracker.prior)
     assert node.stats.received == 0 and node.stats.published == 0
-    assert round(1e-3, 6) in tracker._steps   # ... but the caches are warm
