@@ -25,7 +25,6 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -49,7 +48,7 @@ from ..estimation.estimator import (
 )
 from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
-from ..estimation.parameters import DEFAULTS, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
+from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
 from ..estimation.poses import planar_pose
 from ..estimation.scene_view import SceneView
 from ..estimation.statistics import Statistics
@@ -99,6 +98,10 @@ TARE_SERVICE = '~/tare'
 CLASSIFY_SERVICE = '~/classify'
 #: Wake-ups that bring at most this many messages take the single-sample path (numpy pays off beyond).
 SMALL_BATCH = 2
+#: While inputs stream, how often the input thread asks DDS whether the results have subscribers (s): a
+#: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
+#: machine, more than a tenth of a 1 kHz sample's budget).
+LISTEN_PERIOD = 0.02
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
 
@@ -132,6 +135,11 @@ class _Snapshot:
         """True when the tracker runs (and contact_estimate is published)."""
         return self.fusion.tracker is not None
 
+    @property
+    def every_sample(self) -> bool:
+        """True in output.mode every_sample (each input's result is published, whatever the tracker says)."""
+        return self.policy.mode == EVERY_SAMPLE
+
     @classmethod
     def of(cls, config: EstimatorConfig, previous: _Snapshot | None = None) -> _Snapshot:
         """Build everything, and run made-up samples through it.
@@ -156,7 +164,7 @@ class _Snapshot:
     def rehearse(self, frame_id: str) -> None:
         """Run made-up samples through the single-sample path, publishing nothing and changing no state.
 
-        The tracker runs on a copy (that shares its caches).  Called when built, and again once the
+        The tracker runs on a copy.  Called when built, and again once the
         node is whole (creating the node's entities evicts the warm caches).
         """
         fusion = copy.copy(self.fusion)
@@ -198,13 +206,8 @@ class ContactStateEstimatorNode(Node):
         self._tare_lock = threading.Lock()
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        # Whether contact_situations and contact_estimate have subscribers: kept by the publishers' matched
-        # events (on the executor), read by the input thread.
-        self._to_situations = self._to_estimate = False
-        self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS, event_callbacks=(
-            PublisherEventCallbacks(matched=self._guarded(self._on_situations_matched))))
-        self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS, event_callbacks=(
-            PublisherEventCallbacks(matched=self._guarded(self._on_estimate_matched))))
+        self._output = self.create_publisher(ContactSituations, OUTPUT_TOPIC, OUTPUT_QOS)
+        self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS)
         self._task_pub = self.create_publisher(TaskDescription, TASK_TOPIC, TASK_QOS)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.create_service(Trigger, TARE_SERVICE, self._on_tare)
@@ -217,8 +220,8 @@ class ContactStateEstimatorNode(Node):
         self._drawn: tuple[Any, Any, int, int] | None = None
         self._marker_timer = self.create_timer(MARKER_PERIOD, self._guarded(self.publish_markers))
         self._publish_task()
-        self._on_situations_matched()   # (a subscriber matched before the events were set up)
-        self._on_estimate_matched()
+        self._to_situations = self._to_estimate = True   #: contact_situations, contact_estimate subscribed
+        self._asked = -math.inf   #: when the input thread last asked DDS (time.monotonic())
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
@@ -326,30 +329,36 @@ class ContactStateEstimatorNode(Node):
         if self._due('error'):
             self.get_logger().error(f'wrench input: {exc!r}')
 
-    def _on_situations_matched(self, info: Any = None) -> None:
-        self._to_situations = self._output.get_subscription_count() > 0
-
-    def _on_estimate_matched(self, info: Any = None) -> None:
-        self._to_estimate = self._estimate_pub.get_subscription_count() > 0
-
     @property
     def listening(self) -> tuple[bool, bool]:
-        """Whether contact_situations and contact_estimate have subscribers (as the matched events last said).
+        """Whether contact_situations and contact_estimate have subscribers, as the input thread last asked.
 
         A topic nobody subscribes to is not encoded: the results still count, the on_change runs
         and the tracker still advance, so a subscriber that comes later gets the next result.
         """
         return self._to_situations, self._to_estimate
 
+    def _ask_listeners(self, now: float) -> None:
+        """Ask DDS who subscribes to the results.
+
+        The input thread asks at every idle wake-up, and at most every LISTEN_PERIOD while inputs stream.
+        """
+        self._asked = now
+        self._to_situations = self._output.get_subscription_count() > 0
+        self._to_estimate = self._estimate_pub.get_subscription_count() > 0
+
     def _send(self, situations: bytes | None, estimate: bytes | None, samples: int) -> None:
         """Publish one result (and its estimate), the ``samples`` field appended; None: not listened to."""
+        self._send_situations(situations, samples)
+        if estimate is not None:
+            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+
+    def _send_situations(self, situations: bytes | None, samples: int) -> None:
         if situations is not None:
             self._output.publish(situations + with_samples(samples))
             self.stats.published += 1
         else:
             self.stats.unsent += 1
-        if estimate is not None:
-            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
 
     def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
         """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
@@ -361,12 +370,17 @@ class ContactStateEstimatorNode(Node):
 
     def _on_idle(self) -> None:
         snapshot = self._snapshot
-        emission = snapshot.policy.flush(time.monotonic())
+        now = time.monotonic()
+        self._ask_listeners(now)
+        emission = snapshot.policy.flush(now)
         if emission is not None:
             self._send_held(snapshot, emission.samples, self._to_situations, self._to_estimate)
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
         """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
+        now = time.monotonic()
+        if now - self._asked >= LISTEN_PERIOD:
+            self._ask_listeners(now)
         if len(raw) <= SMALL_BATCH:
             for data in raw:
                 self._one(data)
@@ -403,8 +417,20 @@ class ContactStateEstimatorNode(Node):
         minimal, uninformative, wrench = s.minimal, s.uninformative, s.wrench
         if snapshot.view is not None:
             self._latest = (minimal, wrench, sec, nanosec)
-        key = s.key
         tracking = snapshot.tracking
+        if snapshot.every_sample:   # the result does not wait for the tracker: published first
+            self._send_situations(snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, minimal,
+                                                                uninformative, wrench)
+                                  if self._to_situations else None, 1)
+            if tracking:
+                fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9)
+                if self._to_estimate:
+                    belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
+                    self._estimate_pub.publish(EstimateEncoder.finish(snapshot.estimates.encode_prefix(
+                        sec, nanosec, frame, estimate, float(belief[estimate]), belief, time_in, fused, used,
+                        note), 1))
+            return
+        key = s.key
         if tracking:
             stamp = sec + nanosec * 1e-9
             fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, stamp)
@@ -448,6 +474,16 @@ class ContactStateEstimatorNode(Node):
         if snapshot.view is not None and len(rows):
             last = int(rows[-1])
             self._latest = (batch.minimal[last], batch.wrench[last].tolist(), sec[last], nanosec[last])
+        encode = snapshot.encoder.encode_flags
+        wrenches = batch.wrench.tolist()
+
+        def situations_of(i: int) -> bytes:
+            return encode(sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
+                          bool(batch.uninformative[i]), wrenches[i])
+        to_situations = self._to_situations
+        if snapshot.every_sample:   # the results do not wait for the tracker: published first
+            for i in rows.tolist():
+                self._send_situations(situations_of(i) if to_situations else None, 1)
         extra: list[bytes] | None = None
         estimate_of: Callable[[int], bytes] | None = None
         if snapshot.tracking and len(rows):
@@ -465,14 +501,13 @@ class ContactStateEstimatorNode(Node):
                     sec[i], nanosec[i], frames[i], e, float(fused.posterior[k, e]), fused.posterior[k],
                     float(fused.time_in_estimate[k]), fused.fused[k], bool(fused.configuration_used[k]),
                     fused.note[k])
+        to_estimate = self._to_estimate and estimate_of is not None
+        if snapshot.every_sample:
+            if to_estimate and estimate_of is not None:
+                for i in rows.tolist():
+                    self._estimate_pub.publish(EstimateEncoder.finish(estimate_of(i), 1))
+            return
         emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic(), extra)
-        encode = snapshot.encoder.encode_flags
-        wrenches = batch.wrench.tolist()
-
-        def situations_of(i: int) -> bytes:
-            return encode(sec[i], nanosec[i], frames[i], batch.compatible[i], batch.minimal[i],
-                          bool(batch.uninformative[i]), wrenches[i])
-        to_situations, to_estimate = self._to_situations, self._to_estimate and estimate_of is not None
         for emission in emissions:
             i = emission.row
             if i < 0:
@@ -711,6 +746,19 @@ def _fail(text: str) -> int:
     return 1
 
 
+def _shut_down() -> None:
+    """``rclpy.try_shutdown()``, but a context that a signal shut down meanwhile is no error.
+
+    rclpy's signal handler shuts the context down outside the lock that ``try_shutdown`` checks
+    under, so the two can race ("rcl_shutdown already called").
+    """
+    try:
+        rclpy.try_shutdown()
+    except RuntimeError:   # rclpy's RCLError
+        if rclpy.ok():
+            raise
+
+
 def main(args: list[str] | None = None) -> int:
     """Console entry point; returns the process exit code (1: could not start)."""
     argv = list(sys.argv if args is None else args)
@@ -728,11 +776,11 @@ def main(args: list[str] | None = None) -> int:
     sys.stderr.write(captured.text())
     try:
         node = ContactStateEstimatorNode()
-    except KeyboardInterrupt:   # stopped while starting: a clean exit all the same
-        rclpy.try_shutdown()
+    except KeyboardInterrupt:   # stopped while starting: a clean exit all the same (the input thread, if
+        _shut_down()             # it started, is stopped at exit: wrench_input)
         return 0
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
-        rclpy.try_shutdown()
+        _shut_down()
         return _fail(' '.join(str(exc).split()) or type(exc).__name__)
     try:
         rclpy.spin(node)
@@ -740,7 +788,7 @@ def main(args: list[str] | None = None) -> int:
         pass
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()
+        _shut_down()
     return 0
 
 

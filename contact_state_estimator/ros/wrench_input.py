@@ -18,8 +18,10 @@ covered by the node tests.
 
 from __future__ import annotations
 
+import atexit
 import threading
 from typing import Any, Callable
+import weakref
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -30,6 +32,19 @@ from rclpy.type_support import check_is_valid_msg_type
 WAIT_NS = 100_000_000
 #: Most messages handed over in one batch (the rest wait for the next round).
 MAX_BATCH = 1024
+
+#: Inputs whose thread may still run.  A daemon thread still inside rcl's wait when the interpreter
+#: finalises is ended by pthread_exit through C++ frames, and that aborts the process (SIGABRT, "terminate
+#: called without an active exception"): so every one still running is stopped at exit, while the
+#: interpreter is whole.  This happens when a SIGINT lands while the node is being built, after its
+#: input thread started but before the caller holds the node to destroy it.
+_RUNNING: weakref.WeakSet[WrenchInput] = weakref.WeakSet()
+
+
+@atexit.register
+def _stop_at_exit() -> None:
+    for running in list(_RUNNING):
+        running.stop()
 
 
 class WrenchInput:
@@ -54,6 +69,7 @@ class WrenchInput:
 
     def start(self) -> None:
         """Start serving the subscription."""
+        _RUNNING.add(self)
         self._thread.start()
 
     def _take(self) -> list[bytes]:
@@ -95,10 +111,13 @@ class WrenchInput:
                 self._stop.wait(0.01)   # a persistent fault must not spin
 
     def stop(self) -> None:
-        """Stop the thread and destroy the subscription."""
+        """Stop the thread and destroy the subscription (once; later calls do nothing)."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=2 * WAIT_NS / 1e9 + 1.0)
+        _RUNNING.discard(self)
         self._sub.destroy_when_not_in_use()
 
     @property

@@ -104,7 +104,7 @@ def test_an_unsubscribed_estimate_is_not_encoded_and_a_late_subscriber_gets_the_
     assert probe.spin_until(lambda: node.listening[1])
     send(node, probe, msgs(later))
     assert probe.spin_until(lambda: len(probe.estimates) >= len(later))
-    assert len(encoded) == len(later)
+    assert len(encoded) == len(later), [a[:2] for a in encoded]
     expected = reference(node, rows)[len(first):]   # the tracker ran on the unsent inputs too
     for estimate, (_, name, posterior) in zip(probe.estimates, expected):
         assert estimate.estimate == name

@@ -51,7 +51,7 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
         except subprocess.TimeoutExpired:
             proc.kill()
             out, _ = proc.communicate()
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert "started with task 'block_in_corner'" in out
 
 
@@ -109,3 +109,39 @@ def test_a_fifo_as_task_file_fails_at_once_instead_of_hanging(tmp_path):
     proc = _start('--ros-args', '-p', f'task_file:={fifo}', timeout=30)
     assert proc.returncode == 1
     assert 'it is a FIFO, not a regular file' in proc.stderr
+
+
+ORPHAN = '''
+import sys
+import rclpy
+from rclpy.parameter import Parameter
+from contact_state_estimator.ros.node import ContactStateEstimatorNode
+rclpy.init()
+node = ContactStateEstimatorNode(parameter_overrides=[Parameter('task_file', value=sys.argv[1])])
+rclpy.try_shutdown()   # exits holding the node: its input thread is still waiting in rcl
+'''
+
+
+def test_a_node_never_destroyed_does_not_abort_the_process_at_exit():
+    """A SIGINT while the node starts leaves main nothing to destroy; the exit must still be clean.
+
+    Before the input thread was stopped at exit, its daemon thread was ended inside rcl's wait by
+    the interpreter's finalisation: SIGABRT, every time.
+    """
+    proc = subprocess.run([sys.executable, '-c', ORPHAN, str(TASK)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
+    assert 'terminate called' not in proc.stderr
+
+
+def test_a_shutdown_that_a_signal_won_is_no_error(monkeypatch):
+    """rclpy's signal handler can shut the context down between try_shutdown's check and its call."""
+    from contact_state_estimator.ros import node as node_module
+
+    def lost_the_race(*args):
+        raise RuntimeError('failed to shutdown: rcl_shutdown already called on the given context')
+    monkeypatch.setattr(node_module.rclpy, 'try_shutdown', lost_the_race)
+    monkeypatch.setattr(node_module.rclpy, 'ok', lambda *args: False)
+    node_module._shut_down()   # the context is down: nothing to report
+    monkeypatch.setattr(node_module.rclpy, 'ok', lambda *args: True)
+    with pytest.raises(RuntimeError, match='already called'):
+        node_module._shut_down()   # still up: a real failure
