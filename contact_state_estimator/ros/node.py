@@ -351,7 +351,7 @@ class ContactStateEstimatorNode(Node):
         """Publish one result (and its estimate), the ``samples`` field appended; None: not listened to."""
         self._send_situations(situations, samples)
         if estimate is not None:
-            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+            self._send_estimate(estimate, samples)
 
     def _send_situations(self, situations: bytes | None, samples: int) -> None:
         if situations is not None:
@@ -359,6 +359,9 @@ class ContactStateEstimatorNode(Node):
             self.stats.published += 1
         else:
             self.stats.unsent += 1
+
+    def _send_estimate(self, estimate: bytes, samples: int) -> None:
+        self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
 
     def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
         """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
@@ -418,32 +421,24 @@ class ContactStateEstimatorNode(Node):
         if snapshot.view is not None:
             self._latest = (minimal, wrench, sec, nanosec)
         tracking = snapshot.tracking
-        if snapshot.every_sample:   # the result does not wait for the tracker: published first
-            self._send_situations(snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, minimal,
-                                                                uninformative, wrench)
-                                  if self._to_situations else None, 1)
-            if tracking:
-                fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9)
-                if self._to_estimate:
-                    belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
-                    self._estimate_pub.publish(EstimateEncoder.finish(snapshot.estimates.encode_prefix(
-                        sec, nanosec, frame, estimate, float(belief[estimate]), belief, time_in, fused, used,
-                        note), 1))
-            return
-        key = s.key
-        if tracking:
-            stamp = sec + nanosec * 1e-9
-            fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, stamp)
-            key = key + fused.tobytes() + estimate.to_bytes(4, 'little')   # choose()'s key
-            belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
-        emissions = snapshot.policy.step(key, time.monotonic())
 
         def situations() -> bytes:
             return snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, minimal, uninformative, wrench)
+        if snapshot.every_sample:   # the result does not wait for the tracker: published first
+            self._send_situations(situations() if self._to_situations else None, 1)
+        if tracking:
+            fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9)
+            belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
 
         def estimated() -> bytes:
             return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, float(belief[estimate]), belief,
                                                     time_in, fused, used, note)
+        if snapshot.every_sample:
+            if tracking and self._to_estimate:
+                self._send_estimate(estimated(), 1)
+            return
+        key = s.key + fused.tobytes() + estimate.to_bytes(4, 'little') if tracking else s.key   # choose()'s key
+        emissions = snapshot.policy.step(key, time.monotonic())
         if not emissions:   # on_change, the run goes on: this input is its result so far
             if snapshot.policy.pending:
                 snapshot.held, snapshot.held_estimate = situations, estimated if tracking else None
@@ -505,7 +500,7 @@ class ContactStateEstimatorNode(Node):
         if snapshot.every_sample:
             if to_estimate and estimate_of is not None:
                 for i in rows.tolist():
-                    self._estimate_pub.publish(EstimateEncoder.finish(estimate_of(i), 1))
+                    self._send_estimate(estimate_of(i), 1)
             return
         emissions, hold = snapshot.policy.choose(ok, batch.compatible, time.monotonic(), extra)
         for emission in emissions:
