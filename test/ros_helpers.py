@@ -62,8 +62,7 @@ class Probe:
         assert self.spin_until(lambda: self.node.count_publishers('contact_situations') > 0)
         if target is not None:
             assert self.spin_until(lambda: target.count_subscribers('contact_situations') > 0)
-            listening = getattr(target, 'listening', None)   # the node under test: its matched events seen
-            if listening is not None:
+            if getattr(target, 'listening', None) is not None:   # the node under test has asked DDS
                 assert self.spin_until(lambda: target.listening == (True, True)), 'results not subscribed'
 
     def call(self, client: Any, request: Any, timeout: float = 10.0) -> Any:

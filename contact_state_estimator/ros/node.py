@@ -485,9 +485,10 @@ class ContactStateEstimatorNode(Node):
             stamps = np.asarray(sec, dtype=np.float64)[rows] + np.asarray(nanosec, dtype=np.float64)[rows] * 1e-9
             fused = snapshot.fusion.update(batch.compatible[rows], stamps)
             position = {int(r): k for k, r in enumerate(rows)}
-            extra = [b''] * len(ok)
-            for k, r in enumerate(rows):
-                extra[int(r)] = fused.fused[k].tobytes() + int(fused.estimate[k]).to_bytes(4, 'little')
+            if not snapshot.every_sample:   # on_change: a run also ends when the estimate or fused set does
+                extra = [b''] * len(ok)
+                for k, r in enumerate(rows):
+                    extra[int(r)] = fused.fused[k].tobytes() + int(fused.estimate[k]).to_bytes(4, 'little')
 
             def estimate_of(i: int) -> bytes:
                 k = position[i]

@@ -49,7 +49,7 @@ def reference(node, rows):
 def drop_subscription(probe, node, topic: str, publisher) -> None:
     sub = next(s for s in probe.node.subscriptions if s.topic_name == f'/{topic}')
     probe.node.destroy_subscription(sub)
-    which = 0 if topic == 'contact_situations' else 1   # and the node's matched event seen
+    which = 0 if topic == 'contact_situations' else 1   # and the node has asked DDS since
     assert probe.spin_until(lambda: publisher.get_subscription_count() == 0 and not node.listening[which]), \
         f'{topic} still subscribed'
 
