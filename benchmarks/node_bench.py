@@ -12,11 +12,15 @@ same raw decode and encode and ``publish(bytes)``, but no classification.
 
 Cases (``--cases``):
 
-- ``rate``: every_sample at each ``--rates`` rate, node and echo interleaved;
+- ``rate``: every_sample at each ``--rates`` rate, node and echo interleaved
+  (with each one's CPU split by thread: input, executor, Fast DDS);
 - ``on_change``: on_change at 7 kHz;
 - ``params``: 1 kHz while a fourth process sets ``epsilon.tau`` 10 times a
   second between two values; every result must equal one of the two
   configurations' classification of its input;
+- ``fastdds``: every_sample at each rate with and without the shipped Fast DDS
+  profile (``config/fastdds/profiles.xml``), interleaved, with the node's
+  CPU split by thread;
 - ``first``: the first sample after start and after a parameter set, in
   process (the kernel is built with the configuration, not on first use);
 - ``rss``: RSS of the node every 10 s over ``--long`` seconds at 1 kHz.
@@ -57,6 +61,28 @@ def _proc_stats(pid: int) -> tuple[float, float]:
         if line.startswith('VmRSS:'):
             rss = int(line.split()[1]) / 1024
     return cpu, rss
+
+
+#: How the node's threads are grouped in the per-thread figures, by their OS name (``comm``).
+THREAD_ROLES = (('in /', 'input'), ('dds.ev', 'dds events'), ('dds.shm', 'dds shm'), ('dds.udp', 'dds udp'))
+
+
+def _thread_cpu(pid: int) -> dict[str, float]:
+    """CPU seconds of a process's threads, summed by role: ``input`` (the wrench thread), ``main``
+    (the executor), Fast DDS's ``dds events`` and ``dds shm``/``dds udp`` receive threads, ``other``."""
+    ticks = os.sysconf('SC_CLK_TCK')
+    out: dict[str, float] = {}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            stat = (task / 'stat').read_text()
+        except OSError:   # the thread ended meanwhile
+            continue
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat.rsplit(')', 1)[1].split()
+        role = 'main' if task.name == str(pid) else next(
+            (r for prefix, r in THREAD_ROLES if name.startswith(prefix)), 'other')
+        out[role] = out.get(role, 0.0) + (int(fields[11]) + int(fields[12])) / ticks
+    return out
 
 
 def _self_cpu() -> float:
@@ -221,9 +247,11 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
-             coalesce: float = 0.0, tracking: bool = True, estimates: bool = True) -> dict[str, Any]:
+             coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
+             fastdds_profile: Path | None = None) -> dict[str, Any]:
     """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker;
-    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it)."""
+    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it);
+    ``fastdds_profile``: a Fast DDS XML profile for the node's (or echo's) process alone."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -240,7 +268,10 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                    '-p', f'tracking.enabled:={str(tracking).lower()}', '--log-level', 'warn']
     else:
         command = [sys.executable, __file__, '--echo']
-    node_proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    node_env = dict(env)
+    if fastdds_profile is not None:
+        node_env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(fastdds_profile)
+    node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
     receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
@@ -265,6 +296,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                       env=env, stdout=subprocess.PIPE, text=True)
             time.sleep(1.0)
         cpu0, rss0 = _proc_stats(node_proc.pid)
+        threads0 = _thread_cpu(node_proc.pid)
         self0, wall0 = _self_cpu(), time.monotonic()
         rows = _wrenches(2800 if steady else 1000, steady=steady)
         sent = 0
@@ -289,6 +321,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         self1 = _self_cpu()
         time.sleep(1.0)
         cpu1, rss1 = _proc_stats(node_proc.pid)
+        threads1 = _thread_cpu(node_proc.pid)
         wall1 = time.monotonic()
     finally:
         rclpy.try_shutdown()
@@ -317,6 +350,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'p99_ms': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
               'cpu_pct': 100 * (cpu1 - cpu0) / (wall1 - wall0),
               'us_per_msg': 1e6 * (cpu1 - cpu0) / max(sent, 1),
+              'threads_us': {role: 1e6 * (cpu - threads0.get(role, 0.0)) / max(sent, 1)
+                             for role, cpu in sorted(threads1.items())},
               'publisher_cpu_pct': 100 * (self1 - self0) / (wall1 - wall0),
               'receiver_cpu_s': float(Path(str(out) + '.cpu').read_text()),
               'rss0': rss0, 'rss1': rss1, 'rss': rss,
@@ -431,13 +466,55 @@ def _row(label: str, r: dict[str, Any]) -> str:
             f'{r["receiver_cpu_s"]:.1f} s | {r["rss0"]:.0f} → {r["rss1"]:.0f} MiB |')
 
 
+def _threads(runs: list[dict[str, Any]]) -> str:
+    """Median CPU per input of each role's threads over ``runs`` (see ``_thread_cpu``)."""
+    roles = sorted({role for r in runs for role in r['threads_us']}, key=lambda role: -float(np.median(
+        [r['threads_us'].get(role, 0.0) for r in runs])))
+    return ', '.join(f'{role} {np.median([r["threads_us"].get(role, 0.0) for r in runs]):.0f}' for role in roles
+                     ) + ' µs/msg'
+
+
+#: The Fast DDS profile the README proposes for the node (10 ms nack suppression on its writers).
+FASTDDS_PROFILE = ROOT / 'config' / 'fastdds' / 'profiles.xml'
+FASTDDS_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+
+
+def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """The node with and without the shipped Fast DDS profile, interleaved, with its threads' CPU."""
+    lines = ['### The shipped Fast DDS profile (config/fastdds/profiles.xml), A/B', '',
+             'The node with the profile and without it, in turn; "threads" is the node\'s CPU per input by '
+             'thread: its wrench input thread, its main (executor) thread and Fast DDS\'s own threads.', '']
+    inherited = os.environ.pop(FASTDDS_ENV, None)
+    if inherited:
+        lines += [f'({FASTDDS_ENV} was set to {inherited}; left out of these runs.)', '']
+    try:
+        for rate in rates:
+            lines += [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
+            runs: dict[str, list[dict[str, Any]]] = {'with the profile': [], 'without': []}
+            for k in range(repeats):
+                for label, runs_of in runs.items():
+                    r = run_case(rate, duration, 'node',
+                                 fastdds_profile=FASTDDS_PROFILE if label == 'with the profile' else None)
+                    runs_of.append(r)
+                    lines.append(_row(f'node {label}, run {k + 1}', r))
+            lines.append('')
+            for label, runs_of in runs.items():
+                lines.append(f'- {label}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
+                             f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
+            lines.append('')
+    finally:
+        if inherited:
+            os.environ[FASTDDS_ENV] = inherited
+    return lines
+
+
 HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | drops | latency p50 | latency p99 | '
           'CPU | publisher CPU | receiver CPU | RSS start → end |',
           '|---|---|---|---|---|---|---|---|---|---|---|---|']
 
 
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
-                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'first', 'rss'),
+                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'first', 'rss'),
                  long: float = 600.0) -> list[str]:
     """Markdown for the node's cases."""
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
@@ -467,7 +544,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
                           f'({p99[lean]:.2f} ms, {p99[off]:.2f} ms), echo {p99["echo"]:.2f} ms; drops node '
                           f'{[r["drops"] for r in runs[full]]}, {[r["drops"] for r in runs[lean]]}, '
                           f'{[r["drops"] for r in runs[off]]}, echo {[r["drops"] for r in runs["echo"]]}; '
-                          f'estimates received (node) {[r["estimates"] for r in runs[full]]}.', '']
+                          f'estimates received (node) {[r["estimates"] for r in runs[full]]}.', '',
+                      f'CPU by thread, medians: node {_threads(runs[full])}; echo {_threads(runs["echo"])}.', '']
     if 'coalesce' in cases:
         lines += ['### every_sample at 7,000 Hz with input.coalesce 1 ms', '', *HEADER]
         for k in range(repeats):
@@ -491,6 +569,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
             lines.append(f'|  | {r.get("param_sets", 0)} sets; results matching one configuration: '
                          f'{good:,} of {checked:,} |||||||||||')
         lines.append('')
+    if 'fastdds' in cases:
+        lines += section_fastdds(duration, rates, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
     if 'rss' in cases:
@@ -509,7 +589,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, default=30.0)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
-    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'first', 'rss'])
+    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'fastdds', 'first', 'rss'])
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process

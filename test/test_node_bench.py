@@ -21,9 +21,11 @@ import node_bench as nb
 out = {}
 for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
                       ('lean', dict(target='node', estimates=False)),
-                      ('echo', dict(target='echo'))):
+                      ('echo', dict(target='echo')),
+                      ('profile', dict(target='node', fastdds_profile=nb.FASTDDS_PROFILE))):
     r = nb.run_case(500.0, 1.0, **kwargs)
-    out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received')}
+    out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
+                                    'threads_us')}
     out[label]['row'] = nb._row(label, r)
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
@@ -37,8 +39,8 @@ def test_node_benchmark_smoke():
                           timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    node, lean, echo = out['node'], out['lean'], out['echo']
-    for r in (node, lean, echo):   # 500 inputs fit in the queues: every one is accounted for
+    node, lean, echo, profile = out['node'], out['lean'], out['echo'], out['profile']
+    for r in (node, lean, echo, profile):   # 500 inputs fit in the queues: every one is accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
     # on_change: few results, each standing for its run; the estimates come with them (and with
@@ -47,6 +49,9 @@ def test_node_benchmark_smoke():
     assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
+    assert profile['node_received'] == 500   # the node under the shipped Fast DDS profile
+    for r in (node, lean, echo, profile):   # CPU split by thread: the wrench thread is named, and found
+        assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
     first = '\n'.join(out['first'])
     assert '| after start | after a parameter set | steady state |' in first
     assert '| 50 ms |' in first

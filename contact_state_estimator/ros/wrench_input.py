@@ -19,6 +19,8 @@ covered by the node tests.
 from __future__ import annotations
 
 import atexit
+import ctypes
+import sys
 import threading
 from typing import Any, Callable
 import weakref
@@ -39,6 +41,19 @@ MAX_BATCH = 1024
 #: interpreter is whole.  This happens when a SIGINT lands while the node is being built, after its
 #: input thread started but before the caller holds the node to destroy it.
 _RUNNING: weakref.WeakSet[WrenchInput] = weakref.WeakSet()
+
+
+def _name_os_thread(name: str) -> None:
+    """Give the calling thread ``name`` (15 bytes at most) where ``top -H``, ``ps -L`` and perf show it.
+
+    Python's thread names stay inside Python (before 3.14); Linux only, and best effort.
+    """
+    if not sys.platform.startswith('linux'):
+        return
+    try:
+        ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)   # 15: PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
 
 
 @atexit.register
@@ -65,6 +80,8 @@ class WrenchInput:
         self._stop = threading.Event()
         self.coalesce = 0.0   #: seconds to wait after a wake-up before draining (batches at high rates)
         self._thread = threading.Thread(target=self._run, name=f'wrench input {self.topic}', daemon=True)
+        #: The thread's name for the OS (``in /wrench`` for the node), cut to Linux's 15 bytes.
+        self.os_thread_name = f'in {self.topic}'.encode()[:15].decode(errors='ignore')
         self.wakeups = 0
 
     def start(self) -> None:
@@ -83,6 +100,7 @@ class WrenchInput:
         return batch
 
     def _run(self) -> None:
+        _name_os_thread(self.os_thread_name)
         try:
             wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
         except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
