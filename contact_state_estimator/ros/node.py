@@ -219,6 +219,7 @@ class ContactStateEstimatorNode(Node):
         self._latest: tuple[Any, Any, int, int] | None = None   #: (minimal, wrench, sec, nanosec) for markers
         self._drawn: tuple[Any, Any, int, int] | None = None
         self._marker_timer = self.create_timer(MARKER_PERIOD, self._guarded(self.publish_markers))
+        self._arm_markers()
         self._publish_task()
         self._to_situations = self._to_estimate = True   #: contact_situations, contact_estimate subscribed
         self._asked = -math.inf   #: when the input thread last asked DDS (time.monotonic())
@@ -284,6 +285,7 @@ class ContactStateEstimatorNode(Node):
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
         self._input.coalesce = float(pending.values['input.coalesce'])
+        self._arm_markers()
         if task_changed:
             self._publish_task()
         self.get_logger().info(self._describe('now using'))
@@ -644,6 +646,22 @@ class ContactStateEstimatorNode(Node):
         return response
 
     # -- markers -----------------------------------------------------------------------------
+
+    def _arm_markers(self) -> None:
+        """Run the marker timer only while markers are on.
+
+        Each executor wake-up holds the GIL for a few hundred microseconds (rclpy rebuilds its wait set),
+        and a wrench batch that arrives meanwhile waits for it: an idle 10 Hz timer costs the input thread.
+        """
+        if self._snapshot.view is None:
+            self._marker_timer.cancel()
+        elif self._marker_timer.is_canceled():
+            self._marker_timer.reset()
+
+    @property
+    def markers_armed(self) -> bool:
+        """Whether the marker timer runs (it does only while ``markers.enabled``)."""
+        return not self._marker_timer.is_canceled()
 
     def publish_markers(self) -> None:
         """The latest result as markers, if markers are on and it is new (at most every MARKER_PERIOD)."""

@@ -165,9 +165,29 @@ def test_markers_when_enabled(ros):
     assert all(m.color.g < 0.7 for m in latest if m.ns in ('contacts', 'cones'))
 
 
-def test_no_markers_by_default(ros):
+def test_no_markers_by_default_and_no_marker_timer_either(ros):
     node, probe = start(ros, **EPS)
     assert node._snapshot.view is None
+    assert not node.markers_armed   # an idle 10 Hz timer would wake the executor, which holds the GIL
+
+
+def test_markers_switched_on_and_off_at_run_time_arm_and_disarm_their_timer(ros):
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile
+    from visualization_msgs.msg import MarkerArray
+    node, probe = start(ros, **EPS)
+    arrays = []
+    probe.node.create_subscription(MarkerArray, '/contact_state_estimator/markers', arrays.append, QoSProfile(depth=10))
+    (result,) = node.set_parameters([Parameter('markers.enabled', value=True)])
+    assert result.successful and node.markers_armed
+    send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])
+    assert probe.spin_until(lambda: bool(arrays), 5.0)
+    (result,) = node.set_parameters([Parameter('markers.enabled', value=False)])
+    assert result.successful and not node.markers_armed
+    count = len(arrays)
+    send(node, probe, [wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 'block', *stamp(0.1))])
+    probe.spin_until(lambda: False, 0.3)
+    assert len(arrays) == count
 
 
 def test_the_start_up_rehearsal_leaves_no_trace(ros):
