@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_ENV, apply_profile
+
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
@@ -248,10 +250,14 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
-             fastdds_profile: Path | None = None) -> dict[str, Any]:
+             fastdds: str = 'default') -> dict[str, Any]:
     """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker;
-    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it);
-    ``fastdds_profile``: a Fast DDS XML profile for the node's (or echo's) process alone."""
+    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
+
+    ``fastdds`` is the Fast DDS profile of the node's (or echo's) process alone: 'default' is the
+    console script's own choice (the shipped profile, unless the environment chooses; the echo is
+    given the same), 'off' none, anything else a profile file.
+    """
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -269,8 +275,13 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     else:
         command = [sys.executable, __file__, '--echo']
     node_env = dict(env)
-    if fastdds_profile is not None:
-        node_env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(fastdds_profile)
+    if fastdds == 'off':
+        node_env.pop(PROFILES_ENV, None)
+        node_env[OPT_OUT_ENV] = 'off'
+    elif fastdds != 'default':
+        node_env[PROFILES_ENV] = fastdds
+    elif target == 'echo':   # the ceiling runs under the profile the node would choose
+        apply_profile(node_env)
     node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
@@ -474,19 +485,19 @@ def _threads(runs: list[dict[str, Any]]) -> str:
                      ) + ' µs/msg'
 
 
-#: The Fast DDS profile the README proposes for the node (10 ms nack suppression on its writers).
+#: The Fast DDS profile the console script applies by default (10 ms nack suppression on its writers).
 FASTDDS_PROFILE = ROOT / 'config' / 'fastdds' / 'profiles.xml'
-FASTDDS_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 
 
 def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
     """The node with and without the shipped Fast DDS profile, interleaved, with its threads' CPU."""
     lines = ['### The shipped Fast DDS profile (config/fastdds/profiles.xml), A/B', '',
-             'The node with the profile and without it, in turn; "threads" is the node\'s CPU per input by '
-             'thread: its wrench input thread, its main (executor) thread and Fast DDS\'s own threads.', '']
-    inherited = os.environ.pop(FASTDDS_ENV, None)
+             'The node with the profile (its default) and without it (`CONTACT_STATE_ESTIMATOR_FASTDDS_PROFILE=off`), '
+             'in turn; "threads" is the node\'s CPU per input by thread: its wrench input thread, its main '
+             '(executor) thread and Fast DDS\'s own threads.', '']
+    inherited = os.environ.pop(PROFILES_ENV, None)
     if inherited:
-        lines += [f'({FASTDDS_ENV} was set to {inherited}; left out of these runs.)', '']
+        lines += [f'({PROFILES_ENV} was set to {inherited}; left out of these runs.)', '']
     try:
         for rate in rates:
             lines += [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
@@ -494,7 +505,7 @@ def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> 
             for k in range(repeats):
                 for label, runs_of in runs.items():
                     r = run_case(rate, duration, 'node',
-                                 fastdds_profile=FASTDDS_PROFILE if label == 'with the profile' else None)
+                                 fastdds=str(FASTDDS_PROFILE) if label == 'with the profile' else 'off')
                     runs_of.append(r)
                     lines.append(_row(f'node {label}, run {k + 1}', r))
             lines.append('')
@@ -504,7 +515,7 @@ def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> 
             lines.append('')
     finally:
         if inherited:
-            os.environ[FASTDDS_ENV] = inherited
+            os.environ[PROFILES_ENV] = inherited
     return lines
 
 

@@ -22,7 +22,7 @@ out = {}
 for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
                       ('lean', dict(target='node', estimates=False)),
                       ('echo', dict(target='echo')),
-                      ('profile', dict(target='node', fastdds_profile=nb.FASTDDS_PROFILE))):
+                      ('profile', dict(target='node', fastdds='off'))):
     r = nb.run_case(500.0, 1.0, **kwargs)
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
                                     'threads_us')}
@@ -49,7 +49,7 @@ def test_node_benchmark_smoke():
     assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
-    assert profile['node_received'] == 500   # the node under the shipped Fast DDS profile
+    assert profile['node_received'] == 500   # the node without the shipped Fast DDS profile (it is the default)
     for r in (node, lean, echo, profile):   # CPU split by thread: the wrench thread is named, and found
         assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
     first = '\n'.join(out['first'])

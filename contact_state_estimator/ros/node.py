@@ -62,6 +62,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
+from .fastdds_profile import apply_profile
 from .markers import marker_array
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
@@ -779,6 +780,7 @@ def main(args: list[str] | None = None) -> int:
     if wants_help(argv):
         print(USAGE + help_table())
         return 0
+    fastdds = apply_profile()   # before rclpy.init: Fast DDS reads its profile with the first participant
     with _stderr_captured() as captured:
         try:
             rclpy.init(args=argv)
@@ -796,6 +798,7 @@ def main(args: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
         _shut_down()
         return _fail(' '.join(str(exc).split()) or type(exc).__name__)
+    node.get_logger().info(fastdds)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

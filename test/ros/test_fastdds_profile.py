@@ -1,4 +1,5 @@
-"""The shipped Fast DDS profile (config/fastdds/profiles.xml): Fast DDS reads it, and the node works under it."""
+"""The shipped Fast DDS profile (config/fastdds/profiles.xml): Fast DDS reads it, the console script applies
+it unless the user chose, and the node works under it."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -14,10 +16,18 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import Probe, new_context, wrench_msg
 
+from contact_state_estimator.ros.fastdds_profile import (
+    OPT_OUT_ENV,
+    PROFILES_ENV,
+    apply_profile,
+    profile_to_apply,
+    shipped_profile,
+)
+
 ROOT = Path(__file__).resolve().parents[2]
 PROFILE = ROOT / 'config' / 'fastdds' / 'profiles.xml'
 SCRIPT = Path(sys.executable).parent / 'contact_state_estimator'
-ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'   #: the variable Fast DDS 2.14 (Jazzy) reads
+ENV = PROFILES_ENV   #: the variable Fast DDS 2.14 (Jazzy) reads
 MAKE_A_WRITER = ('import rclpy\nfrom std_msgs.msg import String\nrclpy.init()\n'
                  "node = rclpy.create_node('profile_check')\nnode.create_publisher(String, 'x', 10)\n"
                  "node.destroy_node()\nrclpy.shutdown()\nprint('made a writer')\n")
@@ -44,12 +54,67 @@ def test_fast_dds_really_reads_the_variable_a_broken_copy_is_reported(tmp_path):
     assert 'XMLPARSER' in done.stdout and 'no_such_element' in done.stdout, done.stdout[-2000:]
 
 
+def test_the_shipped_profile_is_found_from_the_package():
+    assert shipped_profile() == PROFILE
+
+
+@pytest.mark.parametrize('environ, cwd_file, expect, why', [
+    ({}, False, PROFILE, 'the shipped one'),
+    ({'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp'}, False, PROFILE, 'the shipped one'),
+    ({'RMW_IMPLEMENTATION': 'rmw_fastrtps_dynamic_cpp'}, False, PROFILE, 'the shipped one'),
+    ({ENV: '/my/profiles.xml'}, False, None, 'yours (FASTRTPS_DEFAULT_PROFILES_FILE=/my/profiles.xml)'),
+    ({ENV: ''}, False, None, 'yours'),   # set, even empty: the user's choice
+    ({OPT_OUT_ENV: 'off'}, False, None, 'none applied (CONTACT_STATE_ESTIMATOR_FASTDDS_PROFILE=off)'),
+    ({OPT_OUT_ENV: 'FALSE'}, False, None, 'none applied'),
+    ({OPT_OUT_ENV: '0', ENV: '/my/profiles.xml'}, False, None, 'none applied'),
+    ({OPT_OUT_ENV: 'on'}, False, PROFILE, 'the shipped one'),
+    ({'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}, False, None, 'rmw_cyclonedds_cpp is not Fast DDS'),
+    ({}, True, None, 'DEFAULT_FASTRTPS_PROFILES.xml'),   # Fast DDS loads that one: it stands
+])
+def test_the_profile_is_applied_only_when_the_user_chose_none(tmp_path, environ, cwd_file, expect, why):
+    if cwd_file:
+        (tmp_path / 'DEFAULT_FASTRTPS_PROFILES.xml').write_text('<dds/>')
+    profile, line = profile_to_apply(dict(environ), tmp_path)
+    assert profile == expect and why in line and line.startswith('Fast DDS profile: ')
+    applied = dict(environ)
+    assert apply_profile(applied, tmp_path) == line
+    assert applied == (environ if expect is None else {**environ, ENV: str(expect)})
+
+
 @pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed in this Python')
-def test_the_node_under_the_profile_answers_and_names_its_input_thread():
+def test_the_console_script_leaves_fast_dds_alone_when_told_and_says_so(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != ENV}
     proc = subprocess.Popen([str(SCRIPT), '--ros-args', '-p',
                              f'task_file:={ROOT / "config" / "tasks" / "block_in_corner.yaml"}'],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env={**os.environ, ENV: str(PROFILE)})
+                            env={**env, OPT_OUT_ENV: 'off'}, cwd=tmp_path)
+    lines: list[str] = []
+
+    def read() -> None:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            lines.append(line)
+            if 'Fast DDS profile' in line:
+                return
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    reader.join(timeout=30)
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+    assert lines and 'Fast DDS profile: none applied (CONTACT_STATE_ESTIMATOR_FASTDDS_PROFILE=off)' in lines[-1], lines
+    assert proc.returncode == 0
+
+
+@pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed in this Python')
+def test_the_node_applies_the_shipped_profile_answers_under_it_and_names_its_input_thread(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in (ENV, OPT_OUT_ENV)}
+    proc = subprocess.Popen([str(SCRIPT), '--ros-args', '-p',
+                             f'task_file:={ROOT / "config" / "tasks" / "block_in_corner.yaml"}'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     names: set[str] = set()
@@ -75,5 +140,6 @@ def test_the_node_under_the_profile_answers_and_names_its_input_thread():
             out, _ = proc.communicate()
     assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert 'XMLPARSER' not in out, out[-3000:]
+    assert f'Fast DDS profile: the shipped one ({PROFILE};' in out, out[-3000:]
     if sys.platform.startswith('linux'):
         assert 'in /wrench' in names, names   # top -H, ps -L and perf show the wrench thread by name
