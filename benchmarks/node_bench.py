@@ -21,6 +21,8 @@ Cases (``--cases``):
 - ``fastdds``: every_sample at each rate with and without the shipped Fast DDS
   profile (``config/fastdds/profiles.xml``), interleaved, with the node's
   CPU split by thread;
+- ``c_echo``: the floor: ``benchmarks/c_echo.c`` (the same loop in C on rcl,
+  no Python; built with gcc on first use) against the Python echo;
 - ``first``: the first sample after start and after a parameter set, in
   process (the kernel is built with the configuration, not on first use);
 - ``rss``: RSS of the node every 10 s over ``--long`` seconds at 1 kHz.
@@ -210,6 +212,63 @@ def echo() -> int:
     return 0
 
 
+C_ECHO_SOURCE = ROOT / 'benchmarks' / 'c_echo.c'
+C_ECHO_LIBS = ['rcl', 'rmw', 'rcutils', 'geometry_msgs__rosidl_typesupport_c',
+               'contact_state_msgs__rosidl_typesupport_c']
+
+
+def _ros_prefixes() -> list[Path]:
+    """Where ROS headers and libraries are: this Python's prefix (the wheels) and the ament prefixes."""
+    prefixes = [Path(sys.prefix)] + [Path(p) for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    return [p for k, p in enumerate(prefixes) if p not in prefixes[:k]]
+
+
+def build_c_echo(out_dir: Path | None = None) -> Path:
+    """Compile ``c_echo.c`` (once per source change) with gcc; the executable. Raises RuntimeError if it cannot.
+
+    Each ROS package keeps its headers in ``include/<package>/``; the wheels' libraries need the
+    directories of ``LD_LIBRARY_PATH`` (set when rclpy is imported) to link, and some of them refer to
+    libpython, whose symbols a C program resolves by linking it.
+    """
+    import sysconfig
+
+    import rclpy  # noqa: F401 - sets LD_LIBRARY_PATH to the wheels' library folders
+
+    out_dir = out_dir or Path(sys.prefix) / 'build' / 'c_echo'
+    exe = out_dir / 'c_echo'
+    if exe.exists() and exe.stat().st_mtime >= C_ECHO_SOURCE.stat().st_mtime:
+        return exe
+    out_dir.mkdir(parents=True, exist_ok=True)
+    includes = [f'-I{d}' for p in _ros_prefixes() if (p / 'include').is_dir()
+                for d in sorted((p / 'include').iterdir()) if d.is_dir()]
+    libs = [p / 'lib' for p in _ros_prefixes() if (p / 'lib').is_dir()]
+    runtime = [d for d in os.environ.get('LD_LIBRARY_PATH', '').split(os.pathsep) if d]
+    python_lib = str(sysconfig.get_config_var('LIBDIR'))
+    version = sysconfig.get_config_var('LDVERSION') or f'{sys.version_info[0]}.{sys.version_info[1]}'
+    command = ['gcc', '-O2', '-o', str(exe), str(C_ECHO_SOURCE), *includes,
+               *[f'-L{d}' for d in libs], *[f'-Wl,-rpath,{d}' for d in libs],
+               *[f'-Wl,-rpath-link,{d}' for d in runtime],
+               '-Wl,--no-as-needed', f'-L{python_lib}', f'-lpython{version}', f'-Wl,-rpath,{python_lib}',
+               *[f'-l{lib}' for lib in C_ECHO_LIBS], '-Wl,--unresolved-symbols=ignore-in-shared-libs']
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise RuntimeError(f'cannot build the C echo: {exc}') from exc
+    if done.returncode != 0:
+        raise RuntimeError(f'cannot build the C echo (gcc exit {done.returncode}): {done.stderr[-2000:]}')
+    return exe
+
+
+def c_echo_command(work: Path) -> list[str]:
+    """The C echo's command line, with its result template (one encoded result) written into ``work``."""
+    from contact_state_estimator.io.cdr import SituationsEncoder, with_samples
+
+    template = work / 'c_echo_result.bin'
+    encoder = SituationsEncoder('echo', ['free'])
+    template.write_bytes(encoder.encode_prefix(0, 0, 'block', [0], [0], False, [0.0, 0.0, 0.0]) + with_samples(1))
+    return [str(build_c_echo()), str(template)]
+
+
 def set_params(duration: float, rate: float) -> int:
     """Parameter-set process: alternate epsilon.tau between the two TAU values at ``rate`` Hz."""
     from rcl_interfaces.srv import SetParameters
@@ -251,7 +310,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default') -> dict[str, Any]:
-    """One run; ``target`` is 'node' or 'echo'; ``tracking`` False runs the node without its tracker;
+    """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
     ``fastdds`` is the Fast DDS profile of the node's (or echo's) process alone: 'default' is the
@@ -272,6 +331,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
                    str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
                    '-p', f'tracking.enabled:={str(tracking).lower()}', '--log-level', 'warn']
+    elif target == 'c_echo':
+        command = c_echo_command(Path(tempfile.mkdtemp()))
     else:
         command = [sys.executable, __file__, '--echo']
     node_env = dict(env)
@@ -280,7 +341,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         node_env[OPT_OUT_ENV] = 'off'
     elif fastdds != 'default':
         node_env[PROFILES_ENV] = fastdds
-    elif target == 'echo':   # the ceiling runs under the profile the node would choose
+    elif target in ('echo', 'c_echo'):   # the ceilings run under the profile the node would choose
         apply_profile(node_env)
     node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
@@ -519,13 +580,38 @@ def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> 
     return lines
 
 
+def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """The floor: the C echo (benchmarks/c_echo.c) against the Python echo, interleaved, with threads."""
+    lines = ['### The floor: a C echo on rcl against the Python echo', '',
+             'Both wait, take serialized and publish one pre-serialized result per input; the C one has no '
+             'Python at all. Both run under the Fast DDS profile the node would choose.', '']
+    try:
+        build_c_echo()
+    except RuntimeError as exc:
+        return lines + [f'Not run: {exc}', '']
+    for rate in rates:
+        lines += [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
+        runs: dict[str, list[dict[str, Any]]] = {'c_echo': [], 'echo': []}
+        for k in range(repeats):
+            for target, runs_of in runs.items():
+                r = run_case(rate, duration, target)
+                runs_of.append(r)
+                lines.append(_row(f'{target} run {k + 1}', r))
+        lines.append('')
+        for target, runs_of in runs.items():
+            lines.append(f'- {target}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
+                         f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
+        lines.append('')
+    return lines
+
+
 HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | drops | latency p50 | latency p99 | '
           'CPU | publisher CPU | receiver CPU | RSS start → end |',
           '|---|---|---|---|---|---|---|---|---|---|---|---|']
 
 
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
-                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'first', 'rss'),
+                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first', 'rss'),
                  long: float = 600.0) -> list[str]:
     """Markdown for the node's cases."""
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
@@ -582,6 +668,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines.append('')
     if 'fastdds' in cases:
         lines += section_fastdds(duration, rates, repeats)
+    if 'c_echo' in cases:
+        lines += section_c_echo(duration, rates, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
     if 'rss' in cases:
@@ -600,7 +688,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, default=30.0)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
-    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'fastdds', 'first', 'rss'])
+    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first',
+                                                             'rss'])
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+import shutil
 import subprocess
 import sys
 
@@ -27,6 +28,13 @@ for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
                                     'threads_us')}
     out[label]['row'] = nb._row(label, r)
+try:
+    nb.build_c_echo()
+except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not measured, and says why
+    out['c_echo'] = str(exc)
+else:
+    r = nb.run_case(500.0, 1.0, 'c_echo')
+    out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 print(json.dumps(out))
@@ -52,6 +60,11 @@ def test_node_benchmark_smoke():
     assert profile['node_received'] == 500   # the node without the shipped Fast DDS profile (it is the default)
     for r in (node, lean, echo, profile):   # CPU split by thread: the wrench thread is named, and found
         assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
+    c_echo = out['c_echo']
+    if shutil.which('gcc'):   # the floor: the C echo builds against the wheels' headers and answers every input
+        assert isinstance(c_echo, dict), c_echo
+        assert c_echo['sent'] == c_echo['accounted'] == 500 and c_echo['drops'] == 0 and c_echo['exit'] == 0
+        assert 'main' in c_echo['threads_us'] and 'input' not in c_echo['threads_us']   # one thread, C
     first = '\n'.join(out['first'])
     assert '| after start | after a parameter set | steady state |' in first
     assert '| 50 ms |' in first

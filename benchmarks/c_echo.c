@@ -1,0 +1,78 @@
+/* The C echo: the floor under the Python echo of benchmarks/node_bench.py (target 'c_echo').
+ *
+ * The same loop as the node's wrench thread, in C on rcl, with no Python and no classification:
+ * wait on 'wrench' (WrenchStamped, best effort, depth 1000), take every queued message serialized,
+ * and for each publish a pre-serialized ContactSituations on 'contact_situations' (reliable, depth
+ * 1000) with the input's header stamp copied in.  The result's bytes come from the file argv[1]
+ * (written by node_bench with the Python encoder).  SIGINT or SIGTERM ends it with exit code 0.
+ * node_bench.build_c_echo() compiles it against the ROS headers and libraries it finds. */
+#include <rcl/rcl.h>
+#include <rcl/error_handling.h>
+#include <rmw/qos_profiles.h>
+#include <rmw/serialized_message.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+extern const rosidl_message_type_support_t *
+rosidl_typesupport_c__get_message_type_support_handle__geometry_msgs__msg__WrenchStamped(void);
+extern const rosidl_message_type_support_t *
+rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__ContactSituations(void);
+
+static volatile sig_atomic_t stop = 0;
+static void on_sig(int s) { (void)s; stop = 1; }
+
+#define CHECK(x) do { rcl_ret_t r_ = (x); if (r_ != RCL_RET_OK) { fprintf(stderr, "%s: %d %s\n", #x, (int)r_, rcl_get_error_string().str); return 1; } } while (0)
+
+int main(int argc, char **argv) {
+  if (argc < 2) { fprintf(stderr, "usage: echo TEMPLATE\n"); return 2; }
+  FILE *f = fopen(argv[1], "rb");
+  if (!f) { perror("template"); return 2; }
+  unsigned char tmpl[4096]; size_t tlen = fread(tmpl, 1, sizeof tmpl, f); fclose(f);
+  if (tlen < 12) { fprintf(stderr, "template too short\n"); return 2; }
+  signal(SIGINT, on_sig); signal(SIGTERM, on_sig);
+  rcl_allocator_t alloc = rcl_get_default_allocator();
+  rcl_init_options_t io = rcl_get_zero_initialized_init_options();
+  CHECK(rcl_init_options_init(&io, alloc));
+  rcl_context_t ctx = rcl_get_zero_initialized_context();
+  CHECK(rcl_init(0, NULL, &io, &ctx));
+  rcl_node_t node = rcl_get_zero_initialized_node();
+  rcl_node_options_t no = rcl_node_get_default_options();
+  CHECK(rcl_node_init(&node, "contact_state_estimator", "", &ctx, &no));
+  rcl_subscription_t sub = rcl_get_zero_initialized_subscription();
+  rcl_subscription_options_t so = rcl_subscription_get_default_options();
+  so.qos = rmw_qos_profile_sensor_data; so.qos.depth = 1000;
+  CHECK(rcl_subscription_init(&sub, &node,
+      rosidl_typesupport_c__get_message_type_support_handle__geometry_msgs__msg__WrenchStamped(), "wrench", &so));
+  rcl_publisher_t pub = rcl_get_zero_initialized_publisher();
+  rcl_publisher_options_t po = rcl_publisher_get_default_options();
+  po.qos = rmw_qos_profile_default; po.qos.depth = 1000; po.qos.reliability = RMW_QOS_POLICY_RELIABILITY_RELIABLE;
+  CHECK(rcl_publisher_init(&pub, &node,
+      rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__ContactSituations(),
+      "contact_situations", &po));
+  rcl_wait_set_t ws = rcl_get_zero_initialized_wait_set();
+  CHECK(rcl_wait_set_init(&ws, 1, 0, 0, 0, 0, 0, &ctx, alloc));
+  rmw_serialized_message_t in = rmw_get_zero_initialized_serialized_message();
+  CHECK(rmw_serialized_message_init(&in, 1024, &alloc));
+  rmw_serialized_message_t out = rmw_get_zero_initialized_serialized_message();
+  CHECK(rmw_serialized_message_init(&out, tlen, &alloc));
+  memcpy(out.buffer, tmpl, tlen); out.buffer_length = tlen;
+  while (!stop && rcl_context_is_valid(&ctx)) {
+    CHECK(rcl_wait_set_clear(&ws));
+    CHECK(rcl_wait_set_add_subscription(&ws, &sub, NULL));
+    rcl_ret_t w = rcl_wait(&ws, RCL_MS_TO_NS(100));
+    if (w == RCL_RET_TIMEOUT) continue;
+    if (w != RCL_RET_OK) break;
+    for (;;) {
+      rcl_ret_t t = rcl_take_serialized_message(&sub, &in, NULL, NULL);
+      if (t == RCL_RET_SUBSCRIPTION_TAKE_FAILED) break;
+      if (t != RCL_RET_OK) { rcl_reset_error(); break; }
+      memcpy(out.buffer + 4, in.buffer + 4, 8);   /* header.stamp: sec, nanosec */
+      if (rcl_publish_serialized_message(&pub, &out, NULL) != RCL_RET_OK) rcl_reset_error();
+    }
+  }
+  rcl_publisher_fini(&pub, &node); rcl_subscription_fini(&sub, &node); rcl_wait_set_fini(&ws);
+  rcl_node_fini(&node); rcl_shutdown(&ctx); rcl_context_fini(&ctx);
+  return 0;
+}
