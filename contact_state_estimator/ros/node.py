@@ -798,8 +798,8 @@ def main(args: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
         _shut_down()
         return _fail(' '.join(str(exc).split()) or type(exc).__name__)
-    node.get_logger().info(fastdds)
-    try:
+    try:   # a SIGINT may land anywhere from here on (the input thread already answers): all inside the try
+        node.get_logger().info(fastdds)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -145,3 +145,33 @@ def test_a_shutdown_that_a_signal_won_is_no_error(monkeypatch):
     monkeypatch.setattr(node_module.rclpy, 'ok', lambda *args: True)
     with pytest.raises(RuntimeError, match='already called'):
         node_module._shut_down()   # still up: a real failure
+
+
+
+SIGINT_WHILE_LOGGING = '''
+import sys
+from rclpy.impl.rcutils_logger import RcutilsLogger
+from contact_state_estimator.ros import node as node_module
+
+node_module.apply_profile = lambda: 'Fast DDS profile: (this test)'
+info = RcutilsLogger.info
+
+def interrupted(self, message, **kwargs):
+    if str(message).startswith('Fast DDS profile'):
+        raise KeyboardInterrupt   # as a SIGINT landing while main logs, after the node has started
+    return info(self, message, **kwargs)
+
+RcutilsLogger.info = interrupted
+sys.exit(node_module.main(['contact_state_estimator', '--ros-args', '-p', 'task_file:=' + sys.argv[1]]))
+'''
+
+
+def test_a_sigint_while_main_logs_after_start_up_is_a_clean_exit():
+    """Everything main does once the node runs is inside its try: the input thread already answers then.
+
+    A log line outside it once turned a SIGINT into a KeyboardInterrupt traceback (exit -2): a shared
+    CI run caught it, when a test interrupted the node right after its first answer.
+    """
+    proc = subprocess.run([sys.executable, '-c', SIGINT_WHILE_LOGGING, str(TASK)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, (proc.returncode, proc.stderr[-3000:])
