@@ -550,6 +550,23 @@ def _threads(runs: list[dict[str, Any]]) -> str:
 FASTDDS_PROFILE = ROOT / 'config' / 'fastdds' / 'profiles.xml'
 
 
+def _interleaved(rate: float, duration: float, repeats: int, arms: dict[str, dict[str, Any]]) -> list[str]:
+    """One rate of an A/B case: each arm (label: ``run_case`` keywords) in turn for ``repeats`` rounds, a row
+    per run, then each arm's medians and its CPU by thread."""
+    lines = [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
+    runs: dict[str, list[dict[str, Any]]] = {label: [] for label in arms}
+    for k in range(repeats):
+        for label, kwargs in arms.items():
+            r = run_case(rate, duration, **kwargs)
+            runs[label].append(r)
+            lines.append(_row(f'{label}, run {k + 1}', r))
+    lines.append('')
+    for label, runs_of in runs.items():
+        lines.append(f'- {label}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
+                     f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
+    return lines + ['']
+
+
 def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
     """The node with and without the shipped Fast DDS profile, interleaved, with its threads' CPU."""
     lines = ['### The shipped Fast DDS profile (config/fastdds/profiles.xml), A/B', '',
@@ -559,21 +576,11 @@ def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> 
     inherited = os.environ.pop(PROFILES_ENV, None)
     if inherited:
         lines += [f'({PROFILES_ENV} was set to {inherited}; left out of these runs.)', '']
+    arms = {'node with the profile': {'target': 'node', 'fastdds': str(FASTDDS_PROFILE)},
+            'node without': {'target': 'node', 'fastdds': 'off'}}
     try:
         for rate in rates:
-            lines += [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
-            runs: dict[str, list[dict[str, Any]]] = {'with the profile': [], 'without': []}
-            for k in range(repeats):
-                for label, runs_of in runs.items():
-                    r = run_case(rate, duration, 'node',
-                                 fastdds=str(FASTDDS_PROFILE) if label == 'with the profile' else 'off')
-                    runs_of.append(r)
-                    lines.append(_row(f'node {label}, run {k + 1}', r))
-            lines.append('')
-            for label, runs_of in runs.items():
-                lines.append(f'- {label}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
-                             f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
-            lines.append('')
+            lines += _interleaved(rate, duration, repeats, arms)
     finally:
         if inherited:
             os.environ[PROFILES_ENV] = inherited
@@ -590,18 +597,7 @@ def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> l
     except RuntimeError as exc:
         return lines + [f'Not run: {exc}', '']
     for rate in rates:
-        lines += [f'#### every_sample at {rate:,.0f} Hz ({duration:g} s a run)', '', *HEADER]
-        runs: dict[str, list[dict[str, Any]]] = {'c_echo': [], 'echo': []}
-        for k in range(repeats):
-            for target, runs_of in runs.items():
-                r = run_case(rate, duration, target)
-                runs_of.append(r)
-                lines.append(_row(f'{target} run {k + 1}', r))
-        lines.append('')
-        for target, runs_of in runs.items():
-            lines.append(f'- {target}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
-                         f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
-        lines.append('')
+        lines += _interleaved(rate, duration, repeats, {'c_echo': {'target': 'c_echo'}, 'echo': {'target': 'echo'}})
     return lines
 
 

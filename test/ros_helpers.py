@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from pathlib import Path
+import signal
+import subprocess
 import time
 from typing import Any, Callable
 
@@ -116,3 +118,14 @@ def pose_msg(x: float, y: float, yaw: float, sec: int = 0, nanosec: int = 0, fra
     msg.pose.position.x, msg.pose.position.y = float(x), float(y)
     msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
     return msg
+
+
+def interrupt(proc: subprocess.Popen[str], timeout: float = 20.0) -> str:
+    """SIGINT a node process, as Ctrl-C would; its remaining output (it is killed after ``timeout`` s)."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out or ''

@@ -15,7 +15,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import shutil
-import signal
 import subprocess
 import sys
 import sysconfig
@@ -24,7 +23,7 @@ import time
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, new_context, wrench_msg
+from ros_helpers import Probe, interrupt, new_context, wrench_msg
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('contact_state_msgs', 'contact_state_estimator')
@@ -116,12 +115,7 @@ def test_installed_node_answers_with_the_installed_messages(install):
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
+        out = interrupt(proc)
     assert probe.results, out
     assert probe.results[0].header.stamp.sec == 7 and 'v2_on_floor' in probe.results[0].compatible
     assert proc.returncode == 0, out

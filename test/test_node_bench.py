@@ -35,6 +35,7 @@ except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not meas
 else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
     out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
+out['interleaved'] = nb._interleaved(500.0, 1.0, 1, {'echo': {'target': 'echo'}})
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 print(json.dumps(out))
@@ -65,6 +66,10 @@ def test_node_benchmark_smoke():
         assert isinstance(c_echo, dict), c_echo
         assert c_echo['sent'] == c_echo['accounted'] == 500 and c_echo['drops'] == 0 and c_echo['exit'] == 0
         assert 'main' in c_echo['threads_us'] and 'input' not in c_echo['threads_us']   # one thread, C
+    interleaved = out['interleaved']   # the A/B cases' table: a row per run, then each arm's medians and threads
+    assert interleaved[0] == '#### every_sample at 500 Hz (1 s a run)'
+    assert interleaved[4].startswith('| echo, run 1 | 500 Hz') and interleaved[4].count('|') == 13
+    assert interleaved[6].startswith('- echo: median ') and 'threads input ' in interleaved[6]
     first = '\n'.join(out['first'])
     assert '| after start | after a parameter set | steady state |' in first
     assert '| 50 ms |' in first

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import MutableMapping
+from typing import Mapping, MutableMapping
 
 from ..tasks.paths import task_search_dirs
 
@@ -37,7 +37,7 @@ def shipped_profile() -> Path | None:
     return None
 
 
-def profile_to_apply(environ: MutableMapping[str, str], cwd: Path) -> tuple[Path | None, str]:
+def profile_to_apply(environ: Mapping[str, str], cwd: Path) -> tuple[Path | None, str]:
     """(the profile to set, or None to leave Fast DDS as configured; a line that says why)."""
     opt_out = environ.get(OPT_OUT_ENV, '')
     if opt_out.strip().lower() in OFF:

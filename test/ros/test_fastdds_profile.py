@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import threading
@@ -14,7 +13,7 @@ import time
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, new_context, wrench_msg
+from ros_helpers import Probe, interrupt, new_context, wrench_msg
 
 from contact_state_estimator.ros.fastdds_profile import (
     OPT_OUT_ENV,
@@ -99,12 +98,7 @@ def test_the_console_script_leaves_fast_dds_alone_when_told_and_says_so(tmp_path
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
     reader.join(timeout=30)
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.communicate(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
+    interrupt(proc)
     assert lines and 'Fast DDS profile: none applied (CONTACT_STATE_ESTIMATOR_FASTDDS_PROFILE=off)' in lines[-1], lines
     assert proc.returncode == 0
 
@@ -132,12 +126,7 @@ def test_the_node_applies_the_shipped_profile_answers_under_it_and_names_its_inp
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
+        out = interrupt(proc)
     assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert 'XMLPARSER' not in out, out[-3000:]
     assert f'Fast DDS profile: the shipped one ({PROFILE};' in out, out[-3000:]

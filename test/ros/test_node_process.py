@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
@@ -12,7 +11,7 @@ import time
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, new_context, wrench_msg
+from ros_helpers import Probe, interrupt, new_context, wrench_msg
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = Path(sys.executable).parent / 'contact_state_estimator'
@@ -45,12 +44,7 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
+        out = interrupt(proc)
     assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert "started with task 'block_in_corner'" in out
 
