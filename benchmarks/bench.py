@@ -249,8 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--no-node', action='store_true', help='skip the node benchmark')
     parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node run')
     parser.add_argument('--node-repeats', type=int, default=3, help='runs per node case')
-    parser.add_argument('--node-cases', nargs='+',
-                        default=['rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first', 'rss'],
+    from node_bench import CASES
+    parser.add_argument('--node-cases', nargs='+', default=list(CASES), choices=CASES,
                         help='node cases (see benchmarks/node_bench.py)')
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the node RSS run')
     parser.add_argument('--output', type=Path, default=RESULTS)

@@ -45,9 +45,11 @@ from typing import Any
 
 import numpy as np
 
-from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_ENV, apply_profile
+from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_ENV, SHIPPED, apply_profile
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Every case, in the order ``make bench`` runs them (``--cases``; bench.py's ``--node-cases``).
+CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first', 'rss')
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
@@ -55,11 +57,15 @@ WARM_UPS = 20             #: warm-up inputs before each run
 TAU = (0.000665, 0.0025)   #: the two epsilon.tau values of the params case
 
 
+def _cpu_seconds(stat: str) -> float:
+    """User plus system CPU seconds from the text of a /proc ``stat`` file (a process's or a thread's)."""
+    fields = stat.rsplit(')', 1)[1].split()   # after the command name, which may hold spaces
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def _proc_stats(pid: int) -> tuple[float, float]:
     """(CPU seconds used, RSS MiB) of a process, from /proc."""
-    stat = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    ticks = os.sysconf('SC_CLK_TCK')
-    cpu = (int(stat[11]) + int(stat[12])) / ticks
+    cpu = _cpu_seconds(Path(f'/proc/{pid}/stat').read_text())
     rss = 0.0
     for line in Path(f'/proc/{pid}/status').read_text().splitlines():
         if line.startswith('VmRSS:'):
@@ -74,7 +80,6 @@ THREAD_ROLES = (('in /', 'input'), ('dds.ev', 'dds events'), ('dds.shm', 'dds sh
 def _thread_cpu(pid: int) -> dict[str, float]:
     """CPU seconds of a process's threads, summed by role: ``input`` (the wrench thread), ``main``
     (the executor), Fast DDS's ``dds events`` and ``dds shm``/``dds udp`` receive threads, ``other``."""
-    ticks = os.sysconf('SC_CLK_TCK')
     out: dict[str, float] = {}
     for task in Path(f'/proc/{pid}/task').iterdir():
         try:
@@ -82,10 +87,9 @@ def _thread_cpu(pid: int) -> dict[str, float]:
         except OSError:   # the thread ended meanwhile
             continue
         name = stat[stat.index('(') + 1:stat.rindex(')')]
-        fields = stat.rsplit(')', 1)[1].split()
         role = 'main' if task.name == str(pid) else next(
             (r for prefix, r in THREAD_ROLES if name.startswith(prefix)), 'other')
-        out[role] = out.get(role, 0.0) + (int(fields[11]) + int(fields[12])) / ticks
+        out[role] = out.get(role, 0.0) + _cpu_seconds(stat)
     return out
 
 
@@ -547,7 +551,7 @@ def _threads(runs: list[dict[str, Any]]) -> str:
 
 
 #: The Fast DDS profile the console script applies by default (10 ms nack suppression on its writers).
-FASTDDS_PROFILE = ROOT / 'config' / 'fastdds' / 'profiles.xml'
+FASTDDS_PROFILE = ROOT / 'config' / SHIPPED
 
 
 def _interleaved(rate: float, duration: float, repeats: int, arms: dict[str, dict[str, Any]]) -> list[str]:
@@ -607,7 +611,7 @@ HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | dro
 
 
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
-                 cases: tuple[str, ...] = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first', 'rss'),
+                 cases: tuple[str, ...] = CASES,
                  long: float = 600.0) -> list[str]:
     """Markdown for the node's cases."""
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
@@ -684,8 +688,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, default=30.0)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
-    parser.add_argument('--cases', nargs='+', default=['rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first',
-                                                             'rss'])
+    parser.add_argument('--cases', nargs='+', default=list(CASES), choices=CASES)
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
