@@ -23,6 +23,11 @@ Cases (``--cases``):
   CPU split by thread;
 - ``c_echo``: the floor: ``benchmarks/c_echo.c`` (the same loop in C on rcl,
   no Python; built with gcc on first use) against the Python echo;
+- ``wakeup``: every_sample at each rate, the node with and without
+  ``realtime.cpu_wakeup_latency_us`` 0 (its PM QoS request that idle CPUs
+  keep polling; also without tracking), and the echo with and without the
+  same request (held by this process), interleaved; needs write access to
+  /dev/cpu_dma_latency;
 - ``first``: the first sample after start and after a parameter set, in
   process (the kernel is built with the configuration, not on first use);
 - ``rss``: RSS of the node every 10 s over ``--long`` seconds at 1 kHz.
@@ -45,11 +50,13 @@ from typing import Any
 
 import numpy as np
 
+from contact_state_estimator.ros.cpu_latency import DEVICE as LATENCY_DEVICE
+from contact_state_estimator.ros.cpu_latency import NO_REQUEST, CpuLatencyRequest
 from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_ENV, SHIPPED, apply_profile
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Every case, in the order ``make bench`` runs them (``--cases``; bench.py's ``--node-cases``).
-CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'first', 'rss')
+CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'wakeup', 'first', 'rss')
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
@@ -313,13 +320,16 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
-             fastdds: str = 'default') -> dict[str, Any]:
+             fastdds: str = 'default', wakeup_us: int = NO_REQUEST) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
     ``fastdds`` is the Fast DDS profile of the node's (or echo's) process alone: 'default' is the
     console script's own choice (the shipped profile, unless the environment chooses; the echo is
     given the same), 'off' none, anything else a profile file.
+
+    ``wakeup_us`` >= 0: a PM QoS CPU wake-up latency request during the run, made by the node itself
+    (``realtime.cpu_wakeup_latency_us``) or, for the echoes, by this process (or OSError).
     """
     from geometry_msgs.msg import WrenchStamped
     import rclpy
@@ -334,7 +344,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     if target == 'node':
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
                    str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
-                   '-p', f'tracking.enabled:={str(tracking).lower()}', '--log-level', 'warn']
+                   '-p', f'tracking.enabled:={str(tracking).lower()}',
+                   '-p', f'realtime.cpu_wakeup_latency_us:={wakeup_us}', '--log-level', 'warn']
     elif target == 'c_echo':
         command = c_echo_command(Path(tempfile.mkdtemp()))
     else:
@@ -347,6 +358,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         node_env[PROFILES_ENV] = fastdds
     elif target in ('echo', 'c_echo'):   # the ceilings run under the profile the node would choose
         apply_profile(node_env)
+    held = CpuLatencyRequest()   # the echoes' request: the node makes its own
+    if wakeup_us >= 0 and target != 'node':
+        held.hold(wakeup_us)
     node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
@@ -400,6 +414,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         threads1 = _thread_cpu(node_proc.pid)
         wall1 = time.monotonic()
     finally:
+        held.release()
         rclpy.try_shutdown()
         receiver.wait(timeout=120)
         if setter is not None:
@@ -457,7 +472,8 @@ def _consistency(result: dict[str, Any]) -> tuple[int, int]:
 
 
 def first_sample() -> list[str]:
-    """In process: the first sample's cost after start and after a parameter set."""
+    """In process: the first sample's cost after start and after a parameter set, without and with the node's
+    CPU wake-up latency request (``realtime.cpu_wakeup_latency_us`` 0)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
@@ -467,38 +483,47 @@ def first_sample() -> list[str]:
     from contact_state_estimator.ros.node import ContactStateEstimatorNode
 
     data = serialize_message(wrench_msg([0.3, 4.0, 0.0], [0.0, 0.0, 0.16], 'block'))
-    out = []
-    for trial in range(5):
-        context = Context()
-        rclpy.init(context=context)
-        node = ContactStateEstimatorNode(context=context, parameter_overrides=[
-            Parameter('task_file', value=str(TASK))])
-        node._to_situations = node._to_estimate = True   # time the whole path, as if both topics had subscribers
-        t = time.perf_counter()
-        node._one(data)
-        after_start = time.perf_counter() - t
-        node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
-        t = time.perf_counter()
-        node._one(data)
-        after_set = time.perf_counter() - t
-        t = time.perf_counter()
-        node._one(data)
-        steady = time.perf_counter() - t
-        if trial == 0:
-            gaps = _after_idle(node)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        out.append((after_start, after_set, steady))
-    med = np.median(np.array(out), axis=0) * 1e6
+    firsts, idles = [], []
+    for wakeup_us in (NO_REQUEST, 0):
+        out = []
+        label = 'none'
+        for trial in range(5):
+            context = Context()
+            rclpy.init(context=context)
+            node = ContactStateEstimatorNode(context=context, parameter_overrides=[
+                Parameter('task_file', value=str(TASK)), Parameter('realtime.cpu_wakeup_latency_us', value=wakeup_us)])
+            if wakeup_us >= 0:
+                label = f'{wakeup_us} us' if node.cpu_latency.held else f'{wakeup_us} us (not held: no access)'
+            node._to_situations = node._to_estimate = True   # the whole path, as if both topics had subscribers
+            t = time.perf_counter()
+            node._one(data)
+            after_start = time.perf_counter() - t
+            node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
+            t = time.perf_counter()
+            node._one(data)
+            after_set = time.perf_counter() - t
+            t = time.perf_counter()
+            node._one(data)
+            steady = time.perf_counter() - t
+            if trial == 0:
+                idles.append((label, _after_idle(node)))
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+            out.append((after_start, after_set, steady))
+        med = np.median(np.array(out), axis=0) * 1e6
+        firsts.append(f'| {label} | {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |')
+    (plain, plain_gaps), (held, held_gaps) = idles
     return ['## 5. First sample (in process, median of 5 node starts)', '',
-            '| after start | after a parameter set | steady state |', '|---|---|---|',
-            f'| {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |', '',
+            '| CPU wake-up request | after start | after a parameter set | steady state |', '|---|---|---|---|',
+            *firsts, '',
             'The kernel is built with each configuration (at start, and in the parameter set), not on the '
             'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.', '',
             'The same path, warm (not a first sample), after the machine was idle for a while, beside a '
             'fixed pure-Python loop (300 additions) as the machine\'s own reference (medians of 25):', '',
-            '| idle before the sample | single-sample path | pure-Python loop |', '|---|---|---|',
-            *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs |' for gap, path, loop in gaps]]
+            f'| idle before the sample | single-sample path, request {plain} | pure-Python loop | '
+            f'single-sample path, request {held} | pure-Python loop |', '|---|---|---|---|---|',
+            *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs | {path2:.0f} µs | {loop2:.1f} µs |'
+              for (gap, path, loop), (_, path2, loop2) in zip(plain_gaps, held_gaps)]]
 
 
 def _after_idle(node: Any) -> list[tuple[float, float, float]]:
@@ -605,6 +630,21 @@ def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> l
     return lines
 
 
+def section_wakeup(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """The node and the echo with and without a PM QoS request that idle CPUs keep polling, interleaved."""
+    lines = ['### CPU wake-up latency request (realtime.cpu_wakeup_latency_us 0), A/B', '',
+             'The node makes the request itself; for the echo this process holds the same request during its '
+             'runs. The request is system-wide: publisher and receiver wake up faster too.', '']
+    if not os.access(LATENCY_DEVICE, os.W_OK):
+        return lines + [f'Not run: {LATENCY_DEVICE} is not writable here (needs root or a udev rule).', '']
+    for rate in rates:
+        lines += _interleaved(rate, duration, repeats, {
+            'node': {}, 'node, 0 us requested': {'wakeup_us': 0},
+            'node, tracking off, 0 us requested': {'wakeup_us': 0, 'tracking': False},
+            'echo': {'target': 'echo'}, 'echo, 0 us requested': {'target': 'echo', 'wakeup_us': 0}})
+    return lines
+
+
 HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | drops | latency p50 | latency p99 | '
           'CPU | publisher CPU | receiver CPU | RSS start → end |',
           '|---|---|---|---|---|---|---|---|---|---|---|---|']
@@ -670,6 +710,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines += section_fastdds(duration, rates, repeats)
     if 'c_echo' in cases:
         lines += section_c_echo(duration, rates, repeats)
+    if 'wakeup' in cases:
+        lines += section_wakeup(duration, rates, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
     if 'rss' in cases:

@@ -36,6 +36,7 @@ else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
     out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
 out['interleaved'] = nb._interleaved(500.0, 1.0, 1, {'echo': {'target': 'echo'}})
+out['wakeup'] = nb.section_wakeup(1.0, (500.0,), 1) if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK) else None
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 print(json.dumps(out))
@@ -71,5 +72,12 @@ def test_node_benchmark_smoke():
     assert interleaved[4].startswith('| echo, run 1 | 500 Hz') and interleaved[4].count('|') == 13
     assert interleaved[6].startswith('- echo: median ') and 'threads input ' in interleaved[6]
     first = '\n'.join(out['first'])
-    assert '| after start | after a parameter set | steady state |' in first
+    assert '| CPU wake-up request | after start | after a parameter set | steady state |' in first
+    assert '\n| none |' in first and '\n| 0 us' in first   # without and with the node's request
     assert '| 50 ms |' in first
+    if out['wakeup'] is not None:   # the A/B of the node's CPU wake-up request: four arms, every input answered
+        rows = [line for line in out['wakeup'] if line.startswith('| ') and ' run 1 |' in line]
+        assert [row.split(' | ')[0] for row in rows] == [
+            '| node, run 1', '| node, 0 us requested, run 1', '| node, tracking off, 0 us requested, run 1',
+            '| echo, run 1', '| echo, 0 us requested, run 1']
+        assert all(row.split(' | ')[3] == row.split(' | ')[4] == '500' for row in rows), rows

@@ -112,6 +112,11 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('input_queue_depth', 1000, 'Depth of the wrench subscription queue: it must hold the '
                   'samples that arrive while the node is descheduled (7 kHz x 100 ms = 700)', '',
                   1, 100_000, read_only=True),
+    ParameterSpec('realtime.cpu_wakeup_latency_us', -1, 'Longest wake-up from idle the CPUs may take while '
+                  'the node runs, asked of the kernel (PM QoS: /dev/cpu_dma_latency, which needs write '
+                  'access). 0 keeps idle CPUs polling: the fastest wake-ups, at the cost of power on every '
+                  'core; the request is system-wide and ends with the node. -1: no request', 'us',
+                  -1, 1_000_000),
     ParameterSpec('tare.timeout', 5.0, 'Seconds ~/tare waits for its samples before it gives up', 's',
                   0.0, 3600.0, True),
     ParameterSpec('pose_uncertainty.position', 0.001, 'Bound on the error of the measured position of the '

@@ -62,6 +62,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
+from .cpu_latency import CpuLatencyRequest, failure_text
 from .fastdds_profile import apply_profile
 from .markers import marker_array
 from .messages import situations_msg, task_description_msg, wrench_numbers
@@ -105,6 +106,8 @@ SMALL_BATCH = 2
 LISTEN_PERIOD = 0.02
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
+#: The parameter of the CPU latency request (ros/cpu_latency.py).
+LATENCY = 'realtime.cpu_wakeup_latency_us'
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -201,6 +204,9 @@ class ContactStateEstimatorNode(Node):
         self._config: EstimatorConfig = build_config(values)   # raises TaskError
         self._snapshot = _Snapshot.of(self._config)
         self._pending: EstimatorConfig | None = None
+        self._latency = CpuLatencyRequest()   #: realtime.cpu_wakeup_latency_us, held while the node runs
+        self._pending_latency: CpuLatencyRequest | None = None   #: made by a set being validated
+        self._latency_failure = ''   #: why the start value could not be requested
         self.stats = Statistics()
         self._last_warning: dict[str, float] = {}
         self._tare: TareCollector | None = None
@@ -230,12 +236,30 @@ class ContactStateEstimatorNode(Node):
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
         self._snapshot.rehearse(self._config.frame_id)
+        self._request_start_latency(int(values[LATENCY]))
         self._input.start()   # last: nothing may answer before the node is whole
+
+    def _request_start_latency(self, microseconds: int) -> None:
+        """Make the start value's CPU latency request; if the kernel refuses, say why and go on without."""
+        if microseconds < 0:
+            return
+        try:
+            self._latency.hold(microseconds)
+        except OSError as exc:
+            self._latency_failure = failure_text(microseconds, exc, self._latency.device)
+            self.get_logger().warning(f'{self._latency_failure}; running without the request')
+            return
+        self.get_logger().info(f'CPU wake-up latency: {self._latency.describe()}')
 
     @property
     def config(self) -> EstimatorConfig:
         """The configuration in force."""
         return self._config
+
+    @property
+    def cpu_latency(self) -> CpuLatencyRequest:
+        """The CPU wake-up latency request in force (``realtime.cpu_wakeup_latency_us``)."""
+        return self._latency
 
     @property
     def input_topic(self) -> str:
@@ -245,6 +269,8 @@ class ContactStateEstimatorNode(Node):
     def destroy_node(self) -> None:
         """Stop the wrench thread, then destroy the node."""
         self._input.stop()
+        self._latency.release()
+        self._drop_pending_latency()
         super().destroy_node()
 
     def _values(self) -> dict[str, Any]:
@@ -263,8 +289,11 @@ class ContactStateEstimatorNode(Node):
         ours = {p.name: p.value for p in params if p.name in SPECS}
         if not ours:
             return SetParametersResult(successful=True)
+        self._drop_pending_latency()
         try:
             self._pending = build_config({**self._values(), **ours}, previous=self._config)
+            if LATENCY in ours:
+                self._pending_latency = self._latency_request(int(ours[LATENCY]))
         except TaskError as exc:
             self._pending = None
             return SetParametersResult(successful=False, reason=str(exc))
@@ -273,8 +302,27 @@ class ContactStateEstimatorNode(Node):
             return SetParametersResult(successful=False, reason=f'{type(exc).__name__}: {exc}')
         return SetParametersResult(successful=True)
 
+    def _latency_request(self, microseconds: int) -> CpuLatencyRequest:
+        """A new CPU latency request for a set of realtime.cpu_wakeup_latency_us (none held for -1), or TaskError.
+
+        It is made while the set is validated, so that a refusal rejects the set and the old request stays.
+        """
+        request = CpuLatencyRequest(self._latency.device)
+        if microseconds >= 0:
+            try:
+                request.hold(microseconds)
+            except OSError as exc:
+                raise TaskError(failure_text(microseconds, exc, request.device)) from exc
+        return request
+
+    def _drop_pending_latency(self) -> None:
+        pending, self._pending_latency = self._pending_latency, None
+        if pending is not None:
+            pending.release()
+
     def _apply(self, params: list[Parameter]) -> None:
         pending, self._pending = self._pending, None
+        latency, self._pending_latency = self._pending_latency, None
         if pending is None:
             return
         try:
@@ -282,7 +330,14 @@ class ContactStateEstimatorNode(Node):
         except Exception as exc:  # noqa: BLE001 - keep the old configuration working
             self.stats.count_error()
             self.get_logger().error(f'could not apply the new configuration, keeping the old one: {exc!r}')
+            if latency is not None:
+                latency.release()
             return
+        if latency is not None:
+            self._latency, old = latency, self._latency
+            old.release()
+            self._latency_failure = ''
+            self.get_logger().info(f'CPU wake-up latency: {self._latency.describe()}')
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
         self._input.coalesce = float(pending.values['input.coalesce'])
@@ -686,6 +741,8 @@ class ContactStateEstimatorNode(Node):
                        ('estimate probability', f'{tracker.probability:.3f}')]
         else:
             values.append(('tracking', 'off'))
+        values.append(('cpu wake-up latency', f'no request ({self._latency_failure})' if self._latency_failure
+                       else self._latency.describe()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
                        f'{fusion.configuration.solved} pose cells solved'))
         status = DiagnosticStatus(
