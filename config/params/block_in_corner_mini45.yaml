@@ -14,3 +14,7 @@
     reaction_sign: 1
     plane: xy
     frame_id: ''
+    # For real-time use beside the F/T driver (README, "CPU wake-up latency"): idle CPUs keep polling
+    # while the node runs. System-wide, costs power, needs write access to /dev/cpu_dma_latency.
+    # realtime:
+    #   cpu_wakeup_latency_us: 0
