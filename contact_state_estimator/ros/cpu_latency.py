@@ -34,6 +34,7 @@ class CpuLatencyRequest:
         self.device = device or DEVICE   #: (the module's DEVICE at construction: tests point it elsewhere)
         self._file: BinaryIO | None = None   # a file object: closed (the request ended) if dropped unreleased
         self.value = NO_REQUEST    #: the microseconds held, or NO_REQUEST
+        self.failure = ''          #: why the last :meth:`hold` failed ('' after a success)
 
     @property
     def held(self) -> bool:
@@ -43,7 +44,8 @@ class CpuLatencyRequest:
     def hold(self, microseconds: int) -> None:
         """Request ``microseconds`` (>= 0) as the longest wake-up, replacing any earlier request; or OSError.
 
-        On failure nothing is held (an earlier request of this object is released).
+        On failure nothing is held (an earlier request of this object is released), and
+        :attr:`failure` says why.
         """
         if microseconds < 0:
             raise ValueError(f'a CPU wake-up latency is >= 0 us, got {microseconds}')
@@ -51,10 +53,11 @@ class CpuLatencyRequest:
             if self._file is None:
                 self._file = open(os.open(self.device, os.O_WRONLY | os.O_CLOEXEC), 'wb', buffering=0)
             self._file.write(struct.pack('=i', microseconds))
-        except OSError:
+        except OSError as exc:
             self.release()
+            self.failure = failure_text(microseconds, exc, self.device)
             raise
-        self.value = microseconds
+        self.value, self.failure = microseconds, ''
 
     def release(self) -> None:
         """End the request (once; later calls do nothing)."""
@@ -65,7 +68,9 @@ class CpuLatencyRequest:
 
     def describe(self) -> str:
         """The state in words, for diagnostics."""
-        return f'{self.value} us requested ({self.device})' if self.held else 'no request'
+        if self.held:
+            return f'{self.value} us requested ({self.device})'
+        return f'no request ({self.failure})' if self.failure else 'no request'
 
 
 def in_force(device: str | None = None) -> int:

@@ -62,7 +62,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
-from .cpu_latency import CpuLatencyRequest, failure_text
+from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
 from .markers import marker_array
 from .messages import situations_msg, task_description_msg, wrench_numbers
@@ -206,7 +206,6 @@ class ContactStateEstimatorNode(Node):
         self._pending: EstimatorConfig | None = None
         self._latency = CpuLatencyRequest()   #: realtime.cpu_wakeup_latency_us, held while the node runs
         self._pending_latency: CpuLatencyRequest | None = None   #: made by a set being validated
-        self._latency_failure = ''   #: why the start value could not be requested
         self.stats = Statistics()
         self._last_warning: dict[str, float] = {}
         self._tare: TareCollector | None = None
@@ -245,9 +244,8 @@ class ContactStateEstimatorNode(Node):
             return
         try:
             self._latency.hold(microseconds)
-        except OSError as exc:
-            self._latency_failure = failure_text(microseconds, exc, self._latency.device)
-            self.get_logger().warning(f'{self._latency_failure}; running without the request')
+        except OSError:
+            self.get_logger().warning(f'{self._latency.failure}; running without the request')
             return
         self.get_logger().info(f'CPU wake-up latency: {self._latency.describe()}')
 
@@ -312,7 +310,7 @@ class ContactStateEstimatorNode(Node):
             try:
                 request.hold(microseconds)
             except OSError as exc:
-                raise TaskError(failure_text(microseconds, exc, request.device)) from exc
+                raise TaskError(request.failure) from exc
         return request
 
     def _drop_pending_latency(self) -> None:
@@ -336,7 +334,6 @@ class ContactStateEstimatorNode(Node):
         if latency is not None:
             self._latency, old = latency, self._latency
             old.release()
-            self._latency_failure = ''
             self.get_logger().info(f'CPU wake-up latency: {self._latency.describe()}')
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
@@ -741,8 +738,7 @@ class ContactStateEstimatorNode(Node):
                        ('estimate probability', f'{tracker.probability:.3f}')]
         else:
             values.append(('tracking', 'off'))
-        values.append(('cpu wake-up latency', f'no request ({self._latency_failure})' if self._latency_failure
-                       else self._latency.describe()))
+        values.append(('cpu wake-up latency', self._latency.describe()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
                        f'{fusion.configuration.solved} pose cells solved'))
         status = DiagnosticStatus(

@@ -57,6 +57,8 @@ def test_a_request_that_cannot_be_made_raises_and_holds_nothing(no_device):
     with pytest.raises(FileNotFoundError):
         request.hold(0)
     assert not request.held and request.value == -1
+    assert request.failure == failure_text(0, FileNotFoundError(2, 'No such file or directory'), str(no_device))
+    assert request.describe() == f'no request ({request.failure})'
     with pytest.raises(ValueError, match='>= 0'):
         request.hold(-1)
 
