@@ -26,8 +26,10 @@ Cases (``--cases``):
 - ``wakeup``: every_sample at each rate, the node with and without
   ``realtime.cpu_wakeup_latency_us`` 0 (its PM QoS request that idle CPUs
   keep polling; also without tracking), and the echo with and without the
-  same request (held by this process), interleaved; needs write access to
-  /dev/cpu_dma_latency;
+  same request (held by this process), interleaved; then, with the request,
+  the node alone on one CPU (every thread, as under ``taskset -c``) and the
+  publisher and receiver on the other, against unpinned; needs write access
+  to /dev/cpu_dma_latency;
 - ``first``: the first sample after start and after a parameter set, in
   process (the kernel is built with the configuration, not on first use);
 - ``rss``: RSS of the node every 10 s over ``--long`` seconds at 1 kHz.
@@ -320,7 +322,7 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
-             fastdds: str = 'default', wakeup_us: int = NO_REQUEST) -> dict[str, Any]:
+             fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
@@ -330,6 +332,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
 
     ``wakeup_us`` >= 0: a PM QoS CPU wake-up latency request during the run, made by the node itself
     (``realtime.cpu_wakeup_latency_us``) or, for the echoes, by this process (or OSError).
+
+    ``pin``: the node (or echo) runs on the last CPU alone (every thread, as under ``taskset -c``), and this
+    process and the receiver on the others.
     """
     from geometry_msgs.msg import WrenchStamped
     import rclpy
@@ -361,7 +366,12 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     held = CpuLatencyRequest()   # the echoes' request: the node makes its own
     if wakeup_us >= 0 and target != 'node':
         held.hold(wakeup_us)
-    node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    every_cpu = os.sched_getaffinity(0)
+    alone = {max(every_cpu)} if pin and len(every_cpu) > 1 else every_cpu
+    if alone != every_cpu:
+        os.sched_setaffinity(0, every_cpu - alone)   # the receiver, started below, inherits it
+    node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 preexec_fn=(lambda: os.sched_setaffinity(0, alone)) if alone != every_cpu else None)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
     receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
@@ -415,6 +425,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         wall1 = time.monotonic()
     finally:
         held.release()
+        os.sched_setaffinity(0, every_cpu)
         rclpy.try_shutdown()
         receiver.wait(timeout=120)
         if setter is not None:
@@ -631,7 +642,8 @@ def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> l
 
 
 def section_wakeup(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
-    """The node and the echo with and without a PM QoS request that idle CPUs keep polling, interleaved."""
+    """The node and the echo with and without a PM QoS request that idle CPUs keep polling, interleaved; then,
+    with the request, the node pinned to a CPU of its own against unpinned."""
     lines = ['### CPU wake-up latency request (realtime.cpu_wakeup_latency_us 0), A/B', '',
              'The node makes the request itself; for the echo this process holds the same request during its '
              'runs. The request is system-wide: publisher and receiver wake up faster too.', '']
@@ -642,6 +654,21 @@ def section_wakeup(duration: float, rates: tuple[float, ...], repeats: int) -> l
             'node': {}, 'node, 0 us requested': {'wakeup_us': 0},
             'node, tracking off, 0 us requested': {'wakeup_us': 0, 'tracking': False},
             'echo': {'target': 'echo'}, 'echo, 0 us requested': {'target': 'echo', 'wakeup_us': 0}})
+    return lines + section_pinned(duration, rates, repeats)
+
+
+def section_pinned(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """With the wake-up request: the node (or echo) alone on the last CPU, publisher and receiver on the others,
+    against the node unpinned, interleaved."""
+    lines = ['### With the request, the node on a CPU of its own (pinned), A/B', '',
+             'Pinned: every thread of the node (or echo) on the last CPU, as under `taskset -c`, and the '
+             'publisher and receiver on the others.', '']
+    if len(os.sched_getaffinity(0)) < 2:
+        return lines + ['Not run: this process may use one CPU only.', '']
+    for rate in rates:
+        lines += _interleaved(rate, duration, repeats, {
+            'node, 0 us requested': {'wakeup_us': 0}, 'node, 0 us requested, pinned': {'wakeup_us': 0, 'pin': True},
+            'echo, 0 us requested, pinned': {'target': 'echo', 'wakeup_us': 0, 'pin': True}})
     return lines
 
 

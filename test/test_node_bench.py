@@ -79,5 +79,6 @@ def test_node_benchmark_smoke():
         rows = [line for line in out['wakeup'] if line.startswith('| ') and ' run 1 |' in line]
         assert [row.split(' | ')[0] for row in rows] == [
             '| node, run 1', '| node, 0 us requested, run 1', '| node, tracking off, 0 us requested, run 1',
-            '| echo, run 1', '| echo, 0 us requested, run 1']
+            '| echo, run 1', '| echo, 0 us requested, run 1', '| node, 0 us requested, run 1',
+            '| node, 0 us requested, pinned, run 1', '| echo, 0 us requested, pinned, run 1']
         assert all(row.split(' | ')[3] == row.split(' | ')[4] == '500' for row in rows), rows
