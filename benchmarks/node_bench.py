@@ -422,6 +422,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         time.sleep(1.0)
         cpu1, rss1 = _proc_stats(node_proc.pid)
         threads1 = _thread_cpu(node_proc.pid)
+        node_cpus = sorted(os.sched_getaffinity(node_proc.pid))
         wall1 = time.monotonic()
     finally:
         held.release()
@@ -461,6 +462,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
               'node_received': max(int(Path(str(out) + '.received').read_text()) - WARM_UPS, -1),
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
+              'node_cpus': node_cpus,   # the CPUs the node (or echo) process may run on
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:
         result['param_sets'] = int((setter.stdout.read() if setter.stdout else '0').strip() or 0)

@@ -36,7 +36,12 @@ else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
     out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
 out['interleaved'] = nb._interleaved(500.0, 1.0, 1, {'echo': {'target': 'echo'}})
-out['wakeup'] = nb.section_wakeup(1.0, (500.0,), 1) if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK) else None
+out['cpus'] = sorted(nb.os.sched_getaffinity(0))
+if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the node's request; the echo's, pinned
+    out['wakeup'] = {label: {k: r[k] for k in ('sent', 'accounted', 'drops', 'node_cpus')} for label, r in (
+        ('node', nb.run_case(500.0, 1.0, 'node', wakeup_us=0)),
+        ('echo pinned', nb.run_case(500.0, 1.0, 'echo', wakeup_us=0, pin=True)))}
+out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 print(json.dumps(out))
@@ -75,10 +80,9 @@ def test_node_benchmark_smoke():
     assert '| CPU wake-up request | after start | after a parameter set | steady state |' in first
     assert '\n| none |' in first and '\n| 0 us' in first   # without and with the node's request
     assert '| 50 ms |' in first
-    if out['wakeup'] is not None:   # the A/B of the node's CPU wake-up request: four arms, every input answered
-        rows = [line for line in out['wakeup'] if line.startswith('| ') and ' run 1 |' in line]
-        assert [row.split(' | ')[0] for row in rows] == [
-            '| node, run 1', '| node, 0 us requested, run 1', '| node, tracking off, 0 us requested, run 1',
-            '| echo, run 1', '| echo, 0 us requested, run 1', '| node, 0 us requested, run 1',
-            '| node, 0 us requested, pinned, run 1', '| echo, 0 us requested, pinned, run 1']
-        assert all(row.split(' | ')[3] == row.split(' | ')[4] == '500' for row in rows), rows
+    if 'wakeup' in out:   # the node with its CPU wake-up request, the echo under it pinned: every input answered
+        node, pinned = out['wakeup']['node'], out['wakeup']['echo pinned']
+        assert node['sent'] == node['accounted'] == pinned['sent'] == pinned['accounted'] == 500
+        assert node['node_cpus'] == out['cpus']
+        assert pinned['node_cpus'] == (out['cpus'][-1:] if len(out['cpus']) > 1 else out['cpus'])
+    assert out['after_pinning'] == out['cpus']   # the benchmark gives its own CPUs back after a pinned run
