@@ -54,6 +54,7 @@ import numpy as np
 
 from contact_state_estimator.ros.cpu_latency import DEVICE as LATENCY_DEVICE
 from contact_state_estimator.ros.cpu_latency import NO_REQUEST, CpuLatencyRequest
+from contact_state_estimator.ros.cpu_latency import PARAMETER as LATENCY_PARAMETER
 from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_ENV, SHIPPED, apply_profile
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -350,7 +351,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
                    str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
                    '-p', f'tracking.enabled:={str(tracking).lower()}',
-                   '-p', f'realtime.cpu_wakeup_latency_us:={wakeup_us}', '--log-level', 'warn']
+                   '-p', f'{LATENCY_PARAMETER}:={wakeup_us}', '--log-level', 'warn']
     elif target == 'c_echo':
         command = c_echo_command(Path(tempfile.mkdtemp()))
     else:
@@ -504,7 +505,7 @@ def first_sample() -> list[str]:
             context = Context()
             rclpy.init(context=context)
             node = ContactStateEstimatorNode(context=context, parameter_overrides=[
-                Parameter('task_file', value=str(TASK)), Parameter('realtime.cpu_wakeup_latency_us', value=wakeup_us)])
+                Parameter('task_file', value=str(TASK)), Parameter(LATENCY_PARAMETER, value=wakeup_us)])
             if wakeup_us >= 0:
                 label = f'{wakeup_us} us' if node.cpu_latency.held else f'{wakeup_us} us (not held: no access)'
             node._to_situations = node._to_estimate = True   # the whole path, as if both topics had subscribers

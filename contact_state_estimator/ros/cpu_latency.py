@@ -23,6 +23,8 @@ from typing import BinaryIO
 
 #: Linux's PM QoS CPU latency device.
 DEVICE = '/dev/cpu_dma_latency'
+#: The node's parameter that asks for a request.
+PARAMETER = 'realtime.cpu_wakeup_latency_us'
 #: The parameter's value for "make no request".
 NO_REQUEST = -1
 
@@ -84,5 +86,5 @@ def failure_text(microseconds: int, exc: OSError, device: str) -> str:
     """Why a request could not be made, and what to do about it."""
     hint = (' (it needs write access: run as root, or give the node\'s group access with a udev rule)'
             if isinstance(exc, PermissionError) else '')
-    return (f'realtime.cpu_wakeup_latency_us: cannot request {microseconds} us on {device}: '
+    return (f'{PARAMETER}: cannot request {microseconds} us on {device}: '
             f'{exc.strerror or exc}{hint}')

@@ -62,6 +62,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
+from .cpu_latency import PARAMETER as LATENCY
 from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
 from .markers import marker_array
@@ -106,8 +107,6 @@ SMALL_BATCH = 2
 LISTEN_PERIOD = 0.02
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
-#: The parameter of the CPU latency request (ros/cpu_latency.py).
-LATENCY = 'realtime.cpu_wakeup_latency_us'
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:

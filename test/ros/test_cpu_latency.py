@@ -15,8 +15,9 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_helpers import send, start, wrench_msg
 
+from contact_state_estimator.estimation.parameters import SPECS
 from contact_state_estimator.ros import cpu_latency
-from contact_state_estimator.ros.cpu_latency import DEVICE, CpuLatencyRequest, failure_text, in_force
+from contact_state_estimator.ros.cpu_latency import DEVICE, PARAMETER, CpuLatencyRequest, failure_text, in_force
 
 NAME = 'realtime.cpu_wakeup_latency_us'
 WRITABLE = os.access(DEVICE, os.W_OK)
@@ -61,6 +62,10 @@ def test_a_request_that_cannot_be_made_raises_and_holds_nothing(no_device):
     assert request.describe() == f'no request ({request.failure})'
     with pytest.raises(ValueError, match='>= 0'):
         request.hold(-1)
+
+
+def test_the_module_names_the_node_parameter():
+    assert PARAMETER == NAME and SPECS[PARAMETER].default == cpu_latency.NO_REQUEST
 
 
 def test_the_failure_text_names_the_parameter_value_device_and_cure():
