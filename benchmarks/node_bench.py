@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from contact_state_estimator import compiled as compiled_loops
 from contact_state_estimator.ros.cpu_latency import DEVICE as LATENCY_DEVICE
 from contact_state_estimator.ros.cpu_latency import NO_REQUEST, CpuLatencyRequest
 from contact_state_estimator.ros.cpu_latency import PARAMETER as LATENCY_PARAMETER
@@ -59,7 +60,7 @@ from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_EN
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Every case, in the order ``make bench`` runs them (``--cases``; bench.py's ``--node-cases``).
-CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'wakeup', 'first', 'rss')
+CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'wakeup', 'compiled', 'first', 'rss')
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
@@ -146,6 +147,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     rows: list[tuple[int, int, int]] = []
     estimated = [0]
     taken = [-1]   #: the node's own count of samples received, from its latest diagnostics
+    loops = ['']   #: what the node's inner loops run as (its diagnostics' 'inner loops')
     sets: list[bytes] = []
     last = [time.monotonic()]
 
@@ -168,6 +170,8 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
                 for kv in status.values:
                     if kv.key == 'samples received':
                         taken[0] = int(kv.value)
+                    elif kv.key == 'inner loops':
+                        loops[0] = kv.value
     diagnostics = WrenchInput(node, DiagnosticArray, '/diagnostics', QoSProfile(depth=10), on_diagnostics, print)
     diagnostics.start()
     if estimates:
@@ -181,6 +185,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     results.stop()
     diagnostics.stop()
     Path(str(out) + '.received').write_text(f'{taken[0]}')
+    Path(str(out) + '.loops').write_text(loops[0])
     if estimates:
         estimate_input.stop()
     Path(str(out) + '.estimates').write_text(f'{estimated[0]}')
@@ -323,7 +328,8 @@ def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
 def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'every_sample',
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
-             fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False) -> dict[str, Any]:
+             fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
+             compiled: bool = True) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
@@ -336,6 +342,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
 
     ``pin``: the node (or echo) runs on the last CPU alone (every thread, as under ``taskset -c``), and this
     process and the receiver on the others.
+
+    ``compiled`` False: the node runs its inner loops as numpy calls (``CONTACT_STATE_ESTIMATOR_COMPILED=off``);
+    the result's ``loops`` is what the node's diagnostics said they ran as.
     """
     from geometry_msgs.msg import WrenchStamped
     import rclpy
@@ -357,6 +366,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     else:
         command = [sys.executable, __file__, '--echo']
     node_env = dict(env)
+    node_env[compiled_loops.ENV] = 'on' if compiled else 'off'
     if fastdds == 'off':
         node_env.pop(PROFILES_ENV, None)
         node_env[OPT_OUT_ENV] = 'off'
@@ -462,6 +472,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'estimates': int(Path(str(out) + '.estimates').read_text()),
               # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
               'node_received': max(int(Path(str(out) + '.received').read_text()) - WARM_UPS, -1),
+              'loops': Path(str(out) + '.loops').read_text(),   # the node's 'inner loops' ('' for the echoes)
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'node_cpus': node_cpus,   # the CPUs the node (or echo) process may run on
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
@@ -487,7 +498,8 @@ def _consistency(result: dict[str, Any]) -> tuple[int, int]:
 
 def first_sample() -> list[str]:
     """In process: the first sample's cost after start and after a parameter set, without and with the node's
-    CPU wake-up latency request (``realtime.cpu_wakeup_latency_us`` 0)."""
+    CPU wake-up latency request (``realtime.cpu_wakeup_latency_us`` 0), with its inner loops compiled and (with
+    the request) as numpy calls."""
     import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
@@ -498,42 +510,54 @@ def first_sample() -> list[str]:
 
     data = serialize_message(wrench_msg([0.3, 4.0, 0.0], [0.0, 0.0, 0.16], 'block'))
     firsts, idles = [], []
-    for wakeup_us in (NO_REQUEST, 0):
-        out = []
-        label = 'none'
-        for trial in range(5):
-            context = Context()
-            rclpy.init(context=context)
-            node = ContactStateEstimatorNode(context=context, parameter_overrides=[
-                Parameter('task_file', value=str(TASK)), Parameter(LATENCY_PARAMETER, value=wakeup_us)])
-            if wakeup_us >= 0:
-                label = f'{wakeup_us} us' if node.cpu_latency.held else f'{wakeup_us} us (not held: no access)'
-            node._to_situations = node._to_estimate = True   # the whole path, as if both topics had subscribers
-            t = time.perf_counter()
-            node._one(data)
-            after_start = time.perf_counter() - t
-            node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
-            t = time.perf_counter()
-            node._one(data)
-            after_set = time.perf_counter() - t
-            t = time.perf_counter()
-            node._one(data)
-            steady = time.perf_counter() - t
-            if trial == 0:
-                idles.append((label, _after_idle(node)))
-            node.destroy_node()
-            rclpy.try_shutdown(context=context)
-            out.append((after_start, after_set, steady))
-        med = np.median(np.array(out), axis=0) * 1e6
-        firsts.append(f'| {label} | {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |')
+    inherited = os.environ.get(compiled_loops.ENV)
+    try:
+        for wakeup_us, compiled in ((NO_REQUEST, True), (0, True), (0, False)):
+            os.environ[compiled_loops.ENV] = 'on' if compiled else 'off'
+            compiled_loops.reset()
+            loops = compiled_loops.status()
+            out = []
+            label = 'none'
+            for trial in range(5):
+                context = Context()
+                rclpy.init(context=context)
+                node = ContactStateEstimatorNode(context=context, parameter_overrides=[
+                    Parameter('task_file', value=str(TASK)), Parameter(LATENCY_PARAMETER, value=wakeup_us)])
+                if wakeup_us >= 0:
+                    label = f'{wakeup_us} us' if node.cpu_latency.held else f'{wakeup_us} us (not held: no access)'
+                node._to_situations = node._to_estimate = True   # the whole path, as if both topics had subscribers
+                t = time.perf_counter()
+                node._one(data)
+                after_start = time.perf_counter() - t
+                node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
+                t = time.perf_counter()
+                node._one(data)
+                after_set = time.perf_counter() - t
+                t = time.perf_counter()
+                node._one(data)
+                steady = time.perf_counter() - t
+                if trial == 0 and compiled:
+                    idles.append((label, _after_idle(node)))
+                node.destroy_node()
+                rclpy.try_shutdown(context=context)
+                out.append((after_start, after_set, steady))
+            med = np.median(np.array(out), axis=0) * 1e6
+            firsts.append(f'| {label} | {loops} | {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |')
+    finally:
+        if inherited is None:
+            os.environ.pop(compiled_loops.ENV, None)
+        else:
+            os.environ[compiled_loops.ENV] = inherited
+        compiled_loops.reset()
     (plain, plain_gaps), (held, held_gaps) = idles
     return ['## 5. First sample (in process, median of 5 node starts)', '',
-            '| CPU wake-up request | after start | after a parameter set | steady state |', '|---|---|---|---|',
-            *firsts, '',
+            '| CPU wake-up request | inner loops | after start | after a parameter set | steady state |',
+            '|---|---|---|---|---|', *firsts, '',
             'The kernel is built with each configuration (at start, and in the parameter set), not on the '
             'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.', '',
-            'The same path, warm (not a first sample), after the machine was idle for a while, beside a '
-            'fixed pure-Python loop (300 additions) as the machine\'s own reference (medians of 25):', '',
+            'The same path (inner loops compiled where numba is installed), warm (not a first sample), after the '
+            'machine was idle for a while, beside a fixed pure-Python loop (300 additions) as the machine\'s own '
+            'reference (medians of 25):', '',
             f'| idle before the sample | single-sample path, request {plain} | pure-Python loop | '
             f'single-sample path, request {held} | pure-Python loop |', '|---|---|---|---|---|',
             *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs | {path2:.0f} µs | {loop2:.1f} µs |'
@@ -605,8 +629,10 @@ def _interleaved(rate: float, duration: float, repeats: int, arms: dict[str, dic
             lines.append(_row(f'{label}, run {k + 1}', r))
     lines.append('')
     for label, runs_of in runs.items():
+        loops = sorted({r['loops'] for r in runs_of if r['loops']})
         lines.append(f'- {label}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
-                     f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}.')
+                     f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}'
+                     + (f'; loops {", ".join(loops)}.' if loops else '.'))
     return lines + ['']
 
 
@@ -658,6 +684,26 @@ def section_wakeup(duration: float, rates: tuple[float, ...], repeats: int) -> l
             'node, tracking off, 0 us requested': {'wakeup_us': 0, 'tracking': False},
             'echo': {'target': 'echo'}, 'echo, 0 us requested': {'target': 'echo', 'wakeup_us': 0}})
     return lines + section_pinned(duration, rates, repeats)
+
+
+def section_compiled(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """The node with its inner loops compiled (numba, the default where installed) and as numpy calls, with and
+    without the CPU wake-up request, interleaved; and, with the request, without tracking."""
+    lines = ['### Compiled inner loops (numba) against numpy, A/B', '',
+             'The same node with its inner loops compiled (the default where numba is installed) and as numpy '
+             f'calls (`{compiled_loops.ENV}=off`); "loops" below is what its diagnostics said.', '']
+    if compiled_loops.loops() is None:
+        return lines + [f'Not run: {compiled_loops.status()}.', '']
+    arms: dict[str, dict[str, Any]] = {'node': {}, 'node, numpy loops': {'compiled': False}}
+    if os.access(LATENCY_DEVICE, os.W_OK):
+        arms.update({'node, 0 us requested': {'wakeup_us': 0},
+                     'node, 0 us requested, numpy loops': {'wakeup_us': 0, 'compiled': False},
+                     'node, 0 us requested, tracking off': {'wakeup_us': 0, 'tracking': False}})
+    else:
+        lines += [f'(Without the wake-up request arms: {LATENCY_DEVICE} is not writable here.)', '']
+    for rate in rates:
+        lines += _interleaved(rate, duration, repeats, arms)
+    return lines
 
 
 def section_pinned(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
@@ -742,6 +788,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines += section_c_echo(duration, rates, repeats)
     if 'wakeup' in cases:
         lines += section_wakeup(duration, rates, repeats)
+    if 'compiled' in cases:
+        lines += section_compiled(duration, rates, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
     if 'rss' in cases:

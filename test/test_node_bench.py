@@ -23,10 +23,11 @@ out = {}
 for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
                       ('lean', dict(target='node', estimates=False)),
                       ('echo', dict(target='echo')),
-                      ('profile', dict(target='node', fastdds='off'))):
+                      ('profile', dict(target='node', fastdds='off')),
+                      ('numpy', dict(target='node', compiled=False))):
     r = nb.run_case(500.0, 1.0, **kwargs)
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
-                                    'threads_us')}
+                                    'threads_us', 'loops')}
     out[label]['row'] = nb._row(label, r)
 try:
     nb.build_c_echo()
@@ -44,6 +45,7 @@ if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the 
 out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
+out['status'] = nb.compiled_loops.status()
 print(json.dumps(out))
 """
 
@@ -54,8 +56,8 @@ def test_node_benchmark_smoke():
                           timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    node, lean, echo, profile = out['node'], out['lean'], out['echo'], out['profile']
-    for r in (node, lean, echo, profile):   # 500 inputs fit in the queues: every one is accounted for
+    node, lean, echo, profile, numpy = out['node'], out['lean'], out['echo'], out['profile'], out['numpy']
+    for r in (node, lean, echo, profile, numpy):   # 500 inputs fit in the queues: every one is accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
     # on_change: few results, each standing for its run; the estimates come with them (and with
@@ -65,6 +67,9 @@ def test_node_benchmark_smoke():
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
     assert profile['node_received'] == 500   # the node without the shipped Fast DDS profile (it is the default)
+    # the inner loops each arm asked for, as the node's diagnostics reported them
+    assert node['loops'] == out['status'] and numpy['loops'] == 'numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off)'
+    assert echo['loops'] == ''
     for r in (node, lean, echo, profile):   # CPU split by thread: the wrench thread is named, and found
         assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
     c_echo = out['c_echo']
@@ -77,8 +82,9 @@ def test_node_benchmark_smoke():
     assert interleaved[4].startswith('| echo, run 1 | 500 Hz') and interleaved[4].count('|') == 13
     assert interleaved[6].startswith('- echo: median ') and 'threads input ' in interleaved[6]
     first = '\n'.join(out['first'])
-    assert '| CPU wake-up request | after start | after a parameter set | steady state |' in first
-    assert '\n| none |' in first and '\n| 0 us' in first   # without and with the node's request
+    assert '| CPU wake-up request | inner loops | after start | after a parameter set | steady state |' in first
+    assert f'\n| none | {out["status"]} |' in first and '\n| 0 us' in first   # without and with the request
+    assert '| numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off) |' in first
     assert '| 50 ms |' in first
     if 'wakeup' in out:   # the node with its CPU wake-up request, the echo under it pinned: every input answered
         node, pinned = out['wakeup']['node'], out['wakeup']['echo pinned']

@@ -26,6 +26,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .. import compiled
 from ..geometry.box import contains_origin
 from ..geometry.cones import SUPPORT_TOL, BoolArray, ConvexCone, FloatArray
 from ..geometry.domains import Domain, Key, closure
@@ -74,6 +75,22 @@ class SeparatingAxisKernel:
         self._everything.flags.writeable = False
         self._one_eps: list[float] | None = None
         self._augmented = np.zeros((len(self.axes), 4))        # [axes | |axes|.e]
+        #: The compiled loop and its CSR index arrays (built on the first single sample), or None: numpy.
+        self.loops: compiled.Loops | None = None
+        self._csr: tuple[np.ndarray, ...] = ()
+        self._loops_checked = False
+
+    def _load_loops(self) -> None:
+        self._loops_checked = True
+        self.loops = compiled.loops()
+        if self.loops is None:
+            return
+
+        def csr(matrix: BoolArray) -> tuple[np.ndarray, np.ndarray]:
+            rows, cols = np.nonzero(matrix.T)   # column by column: each column's nonzero rows, in order
+            start = np.searchsorted(rows, np.arange(matrix.shape[1] + 1))
+            return np.ascontiguousarray(start, dtype=np.int64), np.ascontiguousarray(cols, dtype=np.int64)
+        self._csr = (*csr(self._member_bool), *csr(self._piece_target_bool))
 
     def evaluate_one(self, g: FloatArray, eps: FloatArray) -> BoolArray:
         """Compatibility of each target for one finite sample ``g`` (3,), shape ``(targets,)``."""
@@ -95,6 +112,10 @@ class SeparatingAxisKernel:
             self._one_eps = e
         if abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]:
             return self._everything   # the box holds the zero wrench: every situation
+        if not self._loops_checked:
+            self._load_loops()
+        if self.loops is not None:   # the same test in one compiled call
+            return self.loops.separating_axis_flags(self._augmented, *self._csr, x, y, z)  # type: ignore[no-any-return]
         missed = np.less(self._augmented @ np.array((x, y, z, 1.0)), 0.0) @ self._member_bool
         return np.asarray(np.logical_not(missed) @ self._piece_target_bool)
 

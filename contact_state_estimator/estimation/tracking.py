@@ -27,8 +27,8 @@ of a hidden Markov model, one step per sample.
   is the same at any input rate.  A superset wins as soon as samples fit it
   and not the simpler one.
 
-The estimate is the most probable situation; its probability is that
-situation's posterior.
+The estimate is the most probable situation (a tie within rounding, :data:`TIE`, goes to the
+situation listed first); its probability is that situation's posterior.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .. import compiled
 from ..geometry.cones import BoolArray, FloatArray
 from ..tasks.task import Task
 
@@ -50,6 +51,15 @@ PENALTY_STEP = 1e-3
 MAX_STEP = 1.0
 #: A posterior summing below this (every situation ruled out many times) restarts from the prior.
 UNDERFLOW = 1e-200
+#: Posteriors within this relative difference of the largest tie, and a tie goes to the situation listed
+#: first: situations that no sample has told apart (two symmetric contacts, say) have equal posteriors up to
+#: rounding, and rounding must not choose between them (nor make the estimate flicker between them).
+TIE = 1e-9
+
+
+def most_probable(posterior: FloatArray) -> int:
+    """The index of the estimate: the first posterior within :data:`TIE` of the largest."""
+    return int(np.argmax(posterior >= posterior.max() * (1.0 - TIE)))
 
 
 @dataclass(frozen=True)
@@ -102,12 +112,14 @@ class Tracker:
         z = float(weights.sum(axis=1).max()) or 1.0
         self._move = weights / z
         self._move[np.diag_indices_from(self._move)] += 1.0 - self._move.sum(axis=1)
+        #: The compiled step (:mod:`..compiled`), or None: numpy.
+        self.loops: compiled.Loops | None = compiled.loops()
         self.reset()
 
     def reset(self) -> None:
         """Back to the prior, with no time since a change."""
         self.belief: FloatArray = self.prior.copy()
-        self.estimate = int(np.argmax(self.belief))
+        self.estimate = most_probable(self.belief)
         self.changed_at: float | None = None
         self.last_stamp: float | None = None
 
@@ -115,28 +127,37 @@ class Tracker:
         """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate's index."""
         belief = self.belief
         if self.last_stamp is None:
-            predicted = belief
             self.changed_at = stamp
             dt = 0.0
         else:
-            # Carried dt forward: stay * belief + (1 - stay) * belief @ move, with no matrix per step
-            # length (sensor stamps jitter, so step lengths rarely repeat).
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
-            stay = math.exp(-dt / self.settings.mean_dwell)
-            predicted = belief @ self._move
-            predicted *= 1.0 - stay
-            predicted += stay * belief
         self.last_stamp = stamp
-        weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
-        likelihood = np.where(fused, weight, weight * self.settings.leak)
-        posterior = likelihood * predicted
-        total = float(posterior.sum())
-        if not total > UNDERFLOW:
-            posterior = self.prior * likelihood
+        # Carried dt forward: stay * belief + (1 - stay) * belief @ move, with no matrix per step
+        # length (sensor stamps jitter, so step lengths rarely repeat).  The first step only updates.
+        stay = math.exp(-dt / self.settings.mean_dwell)
+        if self.loops is not None:   # the same arithmetic in one compiled call
+            flags = fused if isinstance(fused, np.ndarray) and fused.dtype == np.bool_ else np.asarray(fused, bool)
+            estimate, self.belief = self.loops.tracker_step(
+                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(flags), dt, stay,
+                self.settings.leak, UNDERFLOW, TIE)
+            estimate = int(estimate)
+        else:
+            if dt > 0.0:
+                predicted = belief @ self._move
+                predicted *= 1.0 - stay
+                predicted += stay * belief
+            else:
+                predicted = belief
+            weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
+            likelihood = np.where(fused, weight, weight * self.settings.leak)
+            posterior = likelihood * predicted
             total = float(posterior.sum())
-        posterior /= total
-        self.belief = posterior
-        estimate = int(posterior.argmax())
+            if not total > UNDERFLOW:
+                posterior = self.prior * likelihood
+                total = float(posterior.sum())
+            posterior /= total
+            self.belief = posterior
+            estimate = most_probable(posterior)
         if estimate != self.estimate:
             self.estimate = estimate
             self.changed_at = stamp

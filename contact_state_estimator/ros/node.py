@@ -11,6 +11,7 @@ import contextlib
 import copy
 from dataclasses import dataclass
 import functools
+import gc
 import math
 import os
 import struct
@@ -35,6 +36,7 @@ from visualization_msgs.msg import MarkerArray
 from contact_state_msgs.msg import ContactEstimate, ContactSituations, TaskDescription
 from contact_state_msgs.srv import Classify
 
+from .. import compiled
 from ..errors import TaskError
 from ..estimation.estimator import (
     FRAME_MISMATCH,
@@ -738,6 +740,7 @@ class ContactStateEstimatorNode(Node):
         else:
             values.append(('tracking', 'off'))
         values.append(('cpu wake-up latency', self._latency.describe()))
+        values.append(('inner loops', compiled.status()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
                        f'{fusion.configuration.solved} pose cells solved'))
         status = DiagnosticStatus(
@@ -843,6 +846,8 @@ def main(args: list[str] | None = None) -> int:
         return _fail(failure)
     sys.stderr.write(captured.text())
     try:
+        compiled.loops()   # numba's import and the compiled loops, before the collection below
+        gc.collect()       # the start-up garbage, while no thread of the node runs
         node = ContactStateEstimatorNode()
     except KeyboardInterrupt:   # stopped while starting: a clean exit all the same (the input thread, if
         _shut_down()             # it started, is stopped at exit: wrench_input)
@@ -850,6 +855,9 @@ def main(args: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
         _shut_down()
         return _fail(' '.join(str(exc).split()) or type(exc).__name__)
+    # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector, a
+    # full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
+    gc.freeze()
     try:   # a SIGINT may land anywhere from here on (the input thread already answers): all inside the try
         node.get_logger().info(fastdds)
         rclpy.spin(node)

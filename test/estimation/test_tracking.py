@@ -85,6 +85,27 @@ def test_ties_go_to_the_simpler_situation_and_a_superset_wins_when_only_it_fits(
     assert task.situation_names[tracker.estimate] == 'bottom_on_floor'
 
 
+@pytest.mark.parametrize('compiled', [False, True])
+def test_situations_no_sample_told_apart_tie_and_the_first_listed_wins(compiled):
+    """v1_on_floor and v2_on_floor (one contact each, the same prior) seen alike: equal posteriors up to
+    rounding.  The estimate is the first listed at every step, whichever arithmetic runs (numpy or numba)."""
+    task = corner()
+    tracker = Tracker(task, TrackingSettings(mean_dwell=0.05))
+    if not compiled:
+        tracker.loops = None
+    elif tracker.loops is None:
+        pytest.skip('numba is not installed')
+    names = task.situation_names
+    both = flags_of(task, ['v1_on_floor', 'v2_on_floor'])
+    none = np.zeros(len(names), dtype=bool)
+    for k in range(300):
+        tracker.step(none if k % 5 == 4 else both, k * 1.3e-3)
+        if k >= 30:   # (free, the prior's favourite, first has to lose)
+            assert names[tracker.estimate] == 'v1_on_floor', k
+    v1, v2 = names.index('v1_on_floor'), names.index('v2_on_floor')
+    assert tracker.belief[v1] == pytest.approx(tracker.belief[v2], rel=1e-12)
+
+
 def test_one_outlier_does_not_move_the_estimate():
     task = corner()
     tracker = Tracker(task, TrackingSettings())

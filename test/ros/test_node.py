@@ -12,7 +12,7 @@ from rclpy.parameter import Parameter
 from ros_helpers import EPS, TASK, send, stamp_of, start, wrench_msg
 from std_srvs.srv import Trigger
 
-from contact_state_estimator import TaskError, load_task
+from contact_state_estimator import TaskError, compiled, load_task
 from contact_state_estimator.estimation.sensor import SensorModel
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
 from contact_state_estimator.tasks.synthetic import labelled_samples
@@ -340,6 +340,8 @@ def test_diagnostics_content(ros):
     assert values['epsilon (fx N, fy N, tau N*m)'] == '0.0625, 0.0625, 0.0007'
     assert values['bias torque (N*m)'] == '0, 0, 0.5'
     assert values['rotated box bound'].startswith('none: exact')
+    assert values['inner loops'] == compiled.status()   # e.g. 'compiled (numba 0.68.1)'
+    assert values['inner loops'].startswith(('compiled (numba ', 'numpy ('))
     assert status.level == bytes([1])   # a skipped sample is worth a warning
     # The next period starts afresh: no samples, no time.
     node.publish_diagnostics()

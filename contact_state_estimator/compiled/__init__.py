@@ -1,0 +1,100 @@
+"""The single-sample path's inner loops, compiled by numba when it is installed.
+
+numba is optional.  Without it (or when it fails to load, or when the
+environment variable ``CONTACT_STATE_ESTIMATOR_COMPILED`` is ``off``), the
+same tests run as numpy calls, with the same results: :func:`loops` returns
+None and the callers keep their numpy path.  Compiled, one call replaces a
+handful of numpy calls, which matters on the node's per-message path at
+1 kHz (see the README's Performance section).
+
+The loops are compiled once per process, on first use, for fixed signatures
+(about a second the first time; numba's on-disk cache, beside this package
+or in the user's cache directory, makes later starts load them in tens of
+milliseconds).  Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import os
+import threading
+from typing import Any, Callable
+
+from . import inner_loops as _source
+
+ENV = 'CONTACT_STATE_ESTIMATOR_COMPILED'   #: 'off' (or 0, false, no): keep the numpy path
+OFF = ('off', '0', 'false', 'no')
+
+
+@dataclass(frozen=True)
+class Loops:
+    """The compiled loops (the signatures of :mod:`.inner_loops`)."""
+
+    separating_axis_flags: Callable[..., Any]
+    tracker_step: Callable[..., Any]
+    version: str   #: numba's
+
+
+_lock = threading.Lock()
+_loaded: tuple[Loops | None, str] | None = None   #: (loops or None, what is in use and why)
+
+
+def _signatures(numba: Any) -> tuple[Any, Any]:
+    types = numba.types
+    f8_1d = types.Array(types.float64, 1, 'C', readonly=True)
+    f8_2d = types.Array(types.float64, 2, 'C', readonly=True)
+    i8_1d = types.Array(types.int64, 1, 'C', readonly=True)
+    b1_1d = types.Array(types.boolean, 1, 'C', readonly=True)
+    flags = types.Array(types.boolean, 1, 'C')(f8_2d, i8_1d, i8_1d, i8_1d, i8_1d,
+                                               types.float64, types.float64, types.float64)
+    step = types.Tuple((types.int64, types.Array(types.float64, 1, 'C')))(
+        f8_1d, f8_2d, f8_1d, f8_1d, b1_1d, types.float64, types.float64, types.float64, types.float64,
+        types.float64)
+    return flags, step
+
+
+def _compile(numba: Any, function: Any, signature: Any) -> Any:
+    try:
+        return numba.njit(signature, cache=True)(function)
+    except RuntimeError:   # no writable cache directory: compile for this process only
+        return numba.njit(signature)(function)
+
+
+def _load() -> tuple[Loops | None, str]:
+    if os.environ.get(ENV, '').strip().lower() in OFF:
+        return None, f'numpy ({ENV}={os.environ[ENV]})'
+    try:
+        import numba
+    except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version
+        return None, f'numpy (numba not available: {exc})'
+    try:
+        flags, step = _signatures(numba)
+        loaded = Loops(_compile(numba, _source.separating_axis_flags, flags),
+                       _compile(numba, _source.tracker_step, step), str(numba.__version__))
+    except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
+        return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
+    return loaded, f'compiled (numba {loaded.version})'
+
+
+def loops() -> Loops | None:
+    """The compiled loops, or None: use numpy (the reason is in :func:`status`)."""
+    global _loaded
+    if _loaded is None:
+        with _lock:
+            if _loaded is None:
+                _loaded = _load()
+    return _loaded[0]
+
+
+def status() -> str:
+    """What the inner loops run as, e.g. ``compiled (numba 0.68.1)`` or ``numpy (<why>)``."""
+    loops()
+    assert _loaded is not None
+    return _loaded[1]
+
+
+def reset() -> None:
+    """Forget what was loaded, so that the next :func:`loops` looks again (tests, after changing ENV)."""
+    global _loaded
+    with _lock:
+        _loaded = None

@@ -1,0 +1,146 @@
+"""The compiled inner loops: loaded when numba is, the numpy path otherwise, and the same results either way."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+from random_tasks import random_task, random_wrenches
+
+from contact_state_estimator import compiled, load_task
+from contact_state_estimator.compiled import inner_loops as source
+from contact_state_estimator.estimation.tracking import Tracker, TrackingSettings
+
+CORNER = 'config/tasks/block_in_corner.yaml'
+
+
+@pytest.fixture
+def fresh():
+    """compiled's choice made again in the test, and made again afterwards (the environment restored)."""
+    compiled.reset()
+    yield
+    compiled.reset()
+
+
+def test_numba_is_used_where_installed():
+    pytest.importorskip('numba')
+    assert compiled.loops() is not None
+    assert compiled.status().startswith('compiled (numba ')
+    task = load_task(CORNER)
+    task.flags_one(np.array([0.0, 3.0, 0.1]), np.array([0.0625, 0.0625, 0.001]))
+    assert task._kernel(None).loops is compiled.loops()
+
+
+def test_environment_can_turn_it_off(fresh, monkeypatch):
+    monkeypatch.setenv(compiled.ENV, 'off')
+    assert compiled.loops() is None
+    assert compiled.status() == f'numpy ({compiled.ENV}=off)'
+    task = load_task(CORNER)
+    assert task.classify([0.0, 3.0, 0.1], [0.0625, 0.0625, 0.001])   # the numpy path answers
+    assert task._kernel(None).loops is None
+
+
+def test_without_numba_the_numpy_path_runs(fresh, monkeypatch):
+    monkeypatch.delenv(compiled.ENV, raising=False)
+    monkeypatch.setitem(sys.modules, 'numba', None)   # import numba raises ImportError
+    assert compiled.loops() is None
+    assert compiled.status().startswith('numpy (numba not available: ')
+    assert Tracker(load_task(CORNER), TrackingSettings()).loops is None
+
+
+def test_a_compiler_failure_leaves_the_numpy_path(fresh, monkeypatch):
+    pytest.importorskip('numba')
+    monkeypatch.delenv(compiled.ENV, raising=False)
+
+    def broken(numba):
+        raise TypeError('no such type')
+    monkeypatch.setattr(compiled, '_signatures', broken)
+    assert compiled.loops() is None
+    assert 'failed to compile: no such type' in compiled.status()
+
+
+def _numpy_path(kernel):
+    """Flags of one sample on the kernel's numpy path (whatever it uses by default)."""
+    def flags(x, y, z, eps):
+        kept = kernel.loops, kernel._loops_checked
+        kernel.loops, kernel._loops_checked = None, True
+        try:
+            return kernel.evaluate_xyz(x, y, z, eps)
+        finally:
+            kernel.loops, kernel._loops_checked = kept
+    return flags
+
+
+def _awkward(rng, task, eps):
+    """Random wrenches (origin-grazing boxes, zero torque straddled), and boxes that touch an axis exactly."""
+    rows = list(random_wrenches(rng, task, eps, 60))
+    rows += [np.array([eps[0], 0.0, 0.0]), np.array([0.0, -eps[1], eps[2]]), np.array([0.0, 0.0, eps[2] * 1.5]),
+             np.array([eps[0] * 1.0000001, 0.0, 0.0]), np.array([0.0, 2.0, -eps[2]])]
+    return rows
+
+
+@pytest.mark.parametrize('opposed', [False, True])
+def test_the_loop_gives_the_numpy_flags(opposed):
+    """The loop's source, run as Python (no compiler needed), and compiled where numba is: equal to numpy."""
+    rng = np.random.default_rng(5 + opposed)
+    compiled_loops = compiled.loops()
+    for _ in range(25):
+        task = random_task(rng, n_contacts=int(rng.integers(2, 5)), opposed=opposed)
+        eps = rng.uniform(0.02, 0.3, 3)
+        kernel = task._kernel(None)
+        numpy_flags = _numpy_path(kernel)
+        for w in _awkward(rng, task, eps):
+            x, y, z = (float(v) for v in w)
+            expected = numpy_flags(x, y, z, eps)
+            if not (abs(x) <= eps[0] and abs(y) <= eps[1] and abs(z) <= eps[2]):   # (the loop never sees these)
+                kernel._load_loops()
+                if compiled_loops is None:
+                    kernel._csr = kernel._csr or _csr_of(kernel)
+                got = source.separating_axis_flags(kernel._augmented, *kernel._csr, x, y, z)
+                assert got.tolist() == expected.tolist()
+            assert kernel.evaluate_xyz(x, y, z, eps).tolist() == expected.tolist()
+
+
+def _csr_of(kernel):
+    """The kernel's CSR arrays, built as it builds them when numba is there."""
+    real = compiled.loops
+    try:
+        compiled.loops = lambda: compiled.Loops(source.separating_axis_flags, source.tracker_step, 'python')
+        kernel._load_loops()
+        return kernel._csr
+    finally:
+        compiled.loops = real
+        kernel.loops = real()
+
+
+def _pair(task, settings):
+    numpy_tracker, compiled_tracker = Tracker(task, settings), Tracker(task, settings)
+    numpy_tracker.loops = None
+    if compiled_tracker.loops is None:   # no numba: the loop's source, run as Python
+        compiled_tracker.loops = compiled.Loops(source.separating_axis_flags, source.tracker_step, 'python')
+    return numpy_tracker, compiled_tracker
+
+
+@pytest.mark.parametrize('leak', [0.01, 1e-120])
+def test_the_step_gives_the_numpy_filter(leak):
+    """Same estimates, beliefs within rounding: random flags, repeated and jittered stamps, lists, read-only
+    arrays, and (with a tiny leak) posteriors that underflow and restart from the prior."""
+    rng = np.random.default_rng(11)
+    task = load_task(CORNER)
+    a, b = _pair(task, TrackingSettings(mean_dwell=0.05, leak=leak))
+    n = len(a.prior)
+    stamp = 0.0
+    for k in range(3000):
+        fused = rng.random(n) < 0.3
+        if k % 50 < 10:
+            fused[:] = False          # every situation ruled out: the belief decays (and underflows)
+        if k % 7 == 0:
+            fused = fused.tolist()    # a plain list
+        elif k % 11 == 0:
+            fused.flags.writeable = False
+        stamp += (0.0, 1e-3, 2.5e-3, 0.7)[k % 4] * (1 + 0.01 * rng.random())
+        assert a.step(fused, stamp) == b.step(fused, stamp)
+        np.testing.assert_allclose(b.belief, a.belief, rtol=1e-12, atol=1e-300)
+        assert a.changed_at == b.changed_at and a.last_stamp == b.last_stamp
+    assert a.time_in_estimate(stamp) == b.time_in_estimate(stamp)
