@@ -148,6 +148,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     estimated = [0]
     taken = [-1]   #: the node's own count of samples received, from its latest diagnostics
     loops = ['']   #: what the node's inner loops run as (its diagnostics' 'inner loops')
+    diagnosed = [0.0]   #: when the latest diagnostics arrived (time.monotonic())
     sets: list[bytes] = []
     last = [time.monotonic()]
 
@@ -172,6 +173,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
                         taken[0] = int(kv.value)
                     elif kv.key == 'inner loops':
                         loops[0] = kv.value
+            diagnosed[0] = time.monotonic()
     diagnostics = WrenchInput(node, DiagnosticArray, '/diagnostics', QoSProfile(depth=10), on_diagnostics, print)
     diagnostics.start()
     if estimates:
@@ -181,6 +183,12 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
         estimate_input.start()
     start = time.monotonic()
     while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
+        time.sleep(0.05)
+    # The node's count is read from diagnostics (every second): wait for one sent after the last result (a
+    # loaded machine can delay the node's executor thread by seconds), for at most 30 s more; the echoes send
+    # none.
+    settled = time.monotonic() + 30
+    while 0 < diagnosed[0] <= last[0] + 0.5 and time.monotonic() < settled:
         time.sleep(0.05)
     results.stop()
     diagnostics.stop()
@@ -402,6 +410,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         for _ in range(WARM_UPS):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
             time.sleep(0.1)
+        # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
+        # discovery completes on its side); the echoes publish no diagnostics.
+        before = _samples_received_after(node, time.monotonic()) if target == 'node' else -1
         if params_rate:
             setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
                                       env=env, stdout=subprocess.PIPE, text=True)
@@ -455,6 +466,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         sets.append(blob[k + 4:k + 4 + n])
         k += 4 + n
     keep = data[:, 0] < WARM_UP * 10**9
+    taken = int(Path(str(out) + '.received').read_text())   # the node's diagnostics' count; -1: none came
     data, sets = data[keep], [s for s, ok in zip(sets, keep) if ok]
     lat = (data[:, 1] - data[:, 0]) / 1e6
     accounted = int(data[:, 2].sum())
@@ -471,7 +483,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'rss0': rss0, 'rss1': rss1, 'rss': rss,
               'estimates': int(Path(str(out) + '.estimates').read_text()),
               # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
-              'node_received': max(int(Path(str(out) + '.received').read_text()) - WARM_UPS, -1),
+              'node_received': taken - before if taken >= 0 and before >= 0 else -1,
               'loops': Path(str(out) + '.loops').read_text(),   # the node's 'inner loops' ('' for the echoes)
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'node_cpus': node_cpus,   # the CPUs the node (or echo) process may run on
@@ -479,6 +491,30 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     if setter is not None:
         result['param_sets'] = int((setter.stdout.read() if setter.stdout else '0').strip() or 0)
     return result
+
+
+def _samples_received_after(node: Any, since: float, timeout: float = 10.0) -> int:
+    """'samples received' from the first of the node's diagnostics to arrive after ``since`` + 0.1 s (-1: none)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
+
+    seen = [-1]
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        if time.monotonic() < since + 0.1:
+            return
+        for status in msg.status:
+            for kv in status.values:
+                if kv.key == 'samples received':
+                    seen[0] = int(kv.value)
+    sub = node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
+    deadline = time.monotonic() + timeout
+    try:
+        while seen[0] < 0 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_subscription(sub)
+    return seen[0]
 
 
 def _consistency(result: dict[str, Any]) -> tuple[int, int]:

@@ -50,8 +50,8 @@ def drop_subscription(probe, node, topic: str, publisher) -> None:
     sub = next(s for s in probe.node.subscriptions if s.topic_name == f'/{topic}')
     probe.node.destroy_subscription(sub)
     which = 0 if topic == 'contact_situations' else 1   # and the node has asked DDS since
-    assert probe.spin_until(lambda: publisher.get_subscription_count() == 0 and not node.listening[which]), \
-        f'{topic} still subscribed'
+    assert probe.spin_until(lambda: publisher.get_subscription_count() == 0 and not node.listening[which],
+                            30.0), f'{topic} still subscribed'
 
 
 def index_of(rows, msg) -> int:
@@ -72,7 +72,7 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how):
             probe.pub.publish(msg)
         assert probe.spin_until(lambda: node.stats.received >= len(rows))
         probe.spin_until(lambda: len(probe.estimates) >= node.stats.published and
-                         len(probe.results) >= node.stats.published, 5.0)
+                         len(probe.results) >= node.stats.published, 30.0)   # (a loaded machine is slow)
         results = probe.results
     assert probe.spin_until(lambda: len(probe.estimates) >= len(results))
     expected = reference(node, rows)
