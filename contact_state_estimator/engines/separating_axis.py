@@ -83,14 +83,20 @@ class SeparatingAxisKernel:
     def _load_loops(self) -> None:
         self._loops_checked = True
         self.loops = compiled.loops()
-        if self.loops is None:
-            return
+        if self.loops is not None:
+            self._csr = self.index_arrays()
 
+    def index_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Each piece's axes and each target's pieces, as CSR int64 arrays.
+
+        ``(piece_start, piece_axes, target_start, target_pieces)``: what
+        :func:`compiled.inner_loops.separating_axis_flags` takes.
+        """
         def csr(matrix: BoolArray) -> tuple[np.ndarray, np.ndarray]:
             rows, cols = np.nonzero(matrix.T)   # column by column: each column's nonzero rows, in order
             start = np.searchsorted(rows, np.arange(matrix.shape[1] + 1))
             return np.ascontiguousarray(start, dtype=np.int64), np.ascontiguousarray(cols, dtype=np.int64)
-        self._csr = (*csr(self._member_bool), *csr(self._piece_target_bool))
+        return (*csr(self._member_bool), *csr(self._piece_target_bool))
 
     def evaluate_one(self, g: FloatArray, eps: FloatArray) -> BoolArray:
         """Compatibility of each target for one finite sample ``g`` (3,), shape ``(targets,)``."""

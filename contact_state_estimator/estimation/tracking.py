@@ -136,10 +136,9 @@ class Tracker:
         # length (sensor stamps jitter, so step lengths rarely repeat).  The first step only updates.
         stay = math.exp(-dt / self.settings.mean_dwell)
         if self.loops is not None:   # the same arithmetic in one compiled call
-            flags = fused if isinstance(fused, np.ndarray) and fused.dtype == np.bool_ else np.asarray(fused, bool)
             estimate, self.belief = self.loops.tracker_step(
-                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(flags), dt, stay,
-                self.settings.leak, UNDERFLOW, TIE)
+                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(fused, dtype=np.bool_), dt,
+                stay, self.settings.leak, UNDERFLOW, TIE)
             estimate = int(estimate)
         else:
             if dt > 0.0:

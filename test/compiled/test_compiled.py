@@ -82,36 +82,22 @@ def _awkward(rng, task, eps):
 
 @pytest.mark.parametrize('opposed', [False, True])
 def test_the_loop_gives_the_numpy_flags(opposed):
-    """The loop's source, run as Python (no compiler needed), and compiled where numba is: equal to numpy."""
+    """The loop's source, run as Python (no compiler needed), and the kernel's default path (compiled where
+    numba is): equal to the numpy path."""
     rng = np.random.default_rng(5 + opposed)
-    compiled_loops = compiled.loops()
     for _ in range(25):
         task = random_task(rng, n_contacts=int(rng.integers(2, 5)), opposed=opposed)
         eps = rng.uniform(0.02, 0.3, 3)
         kernel = task._kernel(None)
         numpy_flags = _numpy_path(kernel)
+        index = kernel.index_arrays()
         for w in _awkward(rng, task, eps):
             x, y, z = (float(v) for v in w)
             expected = numpy_flags(x, y, z, eps)
             if not (abs(x) <= eps[0] and abs(y) <= eps[1] and abs(z) <= eps[2]):   # (the loop never sees these)
-                kernel._load_loops()
-                if compiled_loops is None:
-                    kernel._csr = kernel._csr or _csr_of(kernel)
-                got = source.separating_axis_flags(kernel._augmented, *kernel._csr, x, y, z)
+                got = source.separating_axis_flags(kernel._augmented, *index, x, y, z)
                 assert got.tolist() == expected.tolist()
             assert kernel.evaluate_xyz(x, y, z, eps).tolist() == expected.tolist()
-
-
-def _csr_of(kernel):
-    """The kernel's CSR arrays, built as it builds them when numba is there."""
-    real = compiled.loops
-    try:
-        compiled.loops = lambda: compiled.Loops(source.separating_axis_flags, source.tracker_step, 'python')
-        kernel._load_loops()
-        return kernel._csr
-    finally:
-        compiled.loops = real
-        kernel.loops = real()
 
 
 def _pair(task, settings):
