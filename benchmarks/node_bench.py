@@ -128,6 +128,11 @@ def compatible_names(data: bytes) -> bytes:
     return b','.join(names)
 
 
+def diagnostic_values(msg: Any) -> dict[str, str]:
+    """Every key and value of a DiagnosticArray's statuses (the node publishes one status)."""
+    return {kv.key: kv.value for status in msg.status for kv in status.values}
+
+
 def receive(out: Path, idle: float, estimates: bool = False) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
@@ -167,12 +172,9 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     results.start()
     def on_diagnostics(batch: list[bytes]) -> None:
         for data in batch:
-            for status in deserialize_message(data, DiagnosticArray).status:
-                for kv in status.values:
-                    if kv.key == 'samples received':
-                        taken[0] = int(kv.value)
-                    elif kv.key == 'inner loops':
-                        loops[0] = kv.value
+            values = diagnostic_values(deserialize_message(data, DiagnosticArray))
+            taken[0] = int(values.get('samples received', taken[0]))
+            loops[0] = values.get('inner loops', loops[0])
             diagnosed[0] = time.monotonic()
     diagnostics = WrenchInput(node, DiagnosticArray, '/diagnostics', QoSProfile(depth=10), on_diagnostics, print)
     diagnostics.start()
@@ -501,12 +503,8 @@ def _samples_received_after(node: Any, since: float, timeout: float = 10.0) -> i
     seen = [-1]
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
-        if time.monotonic() < since + 0.1:
-            return
-        for status in msg.status:
-            for kv in status.values:
-                if kv.key == 'samples received':
-                    seen[0] = int(kv.value)
+        if time.monotonic() >= since + 0.1:
+            seen[0] = int(diagnostic_values(msg).get('samples received', seen[0]))
     sub = node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     deadline = time.monotonic() + timeout
     try:
