@@ -140,6 +140,20 @@ class Estimator:
         self._eps_list = self.eps.tolist()
         self._minimal_of: dict[bytes, BoolArray] = {}    # minimal is a function of the compatible set
 
+    def warm_from(self, other: Estimator) -> None:
+        """Start from a copy of ``other``'s cache of minimal sets when it serves the same task (else nothing).
+
+        Minimal sets depend only on the task, so a new epsilon, bias or sensor
+        keeps them.  Safe while ``other`` is in use by another thread.
+        """
+        if other.task is self.task:
+            self._minimal_of = dict(other._minimal_of)
+
+    def minimal(self, compatible: BoolArray) -> BoolArray:
+        """The minimal flags of one row of compatible flags, computed (:meth:`sample` caches them)."""
+        minimal: BoolArray = compatible & ~(compatible @ self._subsets_t)
+        return minimal
+
     def accepts_frame(self, frame_id: str) -> bool:
         """Whether a sample in ``frame_id`` is to be classified."""
         return not self.config.frame_id or frame_id == self.config.frame_id
@@ -229,7 +243,7 @@ class Estimator:
         key = compatible.tobytes()
         minimal = self._minimal_of.get(key)
         if minimal is None:
-            minimal = compatible & ~(compatible @ self._subsets_t)
+            minimal = self.minimal(compatible)
             if len(self._minimal_of) < MINIMAL_CACHE:
                 self._minimal_of[key] = minimal
         return Sample(OK, wrench, compatible, minimal, uninformative, key)

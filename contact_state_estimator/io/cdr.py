@@ -166,6 +166,26 @@ class SituationsEncoder:
         self._middles: dict[tuple[str, bytes, bool], bytes] = {}
         self._cached_bytes = 0
 
+    def same_layout(self, other: SituationsEncoder) -> bool:
+        """True when ``other`` encodes the same task and situation names (so its cached bytes hold here)."""
+        return self._task == other._task and self._names == other._names
+
+    def warm_from(self, other: SituationsEncoder) -> None:
+        """Start from a copy of ``other``'s caches, when it encodes the same task and names; else do nothing.
+
+        The cached bytes hold each set's minimal set too, so ``other`` must
+        have served the same task (the caller checks: same names are not
+        enough when a task file changed).  A parameter set that keeps the task
+        builds a new encoder: with this, the sets already seen are not encoded
+        again.  Safe while ``other`` is in use by another thread (each dict is
+        copied in one step).
+        """
+        if not self.same_layout(other):
+            return
+        self._frames = dict(other._frames)
+        self._middles = dict(other._middles)
+        self._cached_bytes = sum(len(middle) + len(key[1]) + len(key[0]) for key, middle in self._middles.items())
+
     def _frame(self, frame_id: str) -> bytes:
         cached = self._frames.get(frame_id)
         if cached is None:
@@ -254,6 +274,14 @@ class EstimateEncoder:
         self._frames = SituationsEncoder(task, names)   # its bounded frame cache
         self._heads: dict[tuple[str, int], bytes] = {}   #: (frame, estimate) -> bytes after the stamp
         self._fused: dict[bytes, bytes] = {}             #: fused mask -> its string sequence
+
+    def warm_from(self, other: EstimateEncoder) -> None:
+        """Start from a copy of ``other``'s caches, when it encodes the same task and names; else do nothing."""
+        if not self._frames.same_layout(other._frames):
+            return
+        self._frames.warm_from(other._frames)
+        self._heads = dict(other._heads)
+        self._fused = dict(other._fused)
 
     def _head(self, frame_id: str, estimate: int) -> bytes:
         """frame_id, task and estimate strings, and the padding before ``probability`` (8-aligned)."""

@@ -151,14 +151,19 @@ class _Snapshot:
 
         The first real sample then finds the per-epsilon matrices, the first
         cache entries and numpy's first-call set-up done.  With ``previous``
-        (same task), the tracker and the latest pose carry over.
+        (same task), the tracker, the latest pose and the caches of minimal
+        sets and encoded bytes carry over.
         """
         estimator = Estimator(config)
         encoder = SituationsEncoder(config.task.name, estimator.names)
         fusion = Fusion(config.task, fusion_settings(config.values))
+        estimates = EstimateEncoder(config.task.name, estimator.names)
         if previous is not None:
             fusion.carry_from(previous.fusion)
-        estimates = EstimateEncoder(config.task.name, estimator.names)
+            estimator.warm_from(previous.estimator)
+            if previous.fusion.task is config.task:   # the same minimal sets: the encoded bytes still hold
+                encoder.warm_from(previous.encoder)
+                estimates.warm_from(previous.estimates)
         snapshot = cls(estimator, encoder,
                        OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                     float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
@@ -170,7 +175,9 @@ class _Snapshot:
         """Run made-up samples through the single-sample path, publishing nothing and changing no state.
 
         The tracker runs on a copy.  Called when built, and again once the
-        node is whole (creating the node's entities evicts the warm caches).
+        node is whole and its input thread is up, just before that thread
+        takes its first message (creating the node's entities and starting
+        the thread evict the warm caches).
         """
         fusion = copy.copy(self.fusion)
         if self.fusion.tracker is not None:
@@ -181,6 +188,10 @@ class _Snapshot:
             if s.compatible is None or s.minimal is None:
                 continue
             self.encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
+            # and what a set not seen before costs: its minimal set, and its bytes (cached after one sample)
+            minimal = self.estimator.minimal(s.compatible)
+            self.encoder.encode_prefix(0, 0, frame, np.flatnonzero(s.compatible).tolist(),
+                                       np.flatnonzero(minimal).tolist(), s.uninformative, s.wrench)
             _ = s.key
             if fusion.tracker is not None:
                 fused, used, note, estimate, time_in = fusion.update_one(s.compatible, k * 1e-3)
@@ -188,6 +199,8 @@ class _Snapshot:
                 belief = fusion.tracker.belief
                 self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
                                              fused, used, note)
+                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
+                                             np.flatnonzero(fused).tolist(), used, note)   # fused, uncached
 
 
 class ContactStateEstimatorNode(Node):
@@ -235,9 +248,10 @@ class ContactStateEstimatorNode(Node):
                                   self._on_raw_batch, self._on_input_error, self._on_idle)
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
-        self._snapshot.rehearse(self._config.frame_id)
         self._request_start_latency(int(values[LATENCY]))
-        self._input.start()   # last: nothing may answer before the node is whole
+        # Last: nothing may answer before the node is whole.  The rehearsal runs after the input thread
+        # is up (starting it evicts what the rehearsal warms) and before it takes its first message.
+        self._input.start(before_serving=lambda: self._snapshot.rehearse(self._config.frame_id))
 
     def _request_start_latency(self, microseconds: int) -> None:
         """Make the start value's CPU latency request; if the kernel refuses, say why and go on without."""

@@ -32,6 +32,8 @@ from rclpy.type_support import check_is_valid_msg_type
 
 #: Longest wait before the thread checks whether it should stop (ns).
 WAIT_NS = 100_000_000
+#: Longest wait for the input thread to be up before ``start``'s ``before_serving`` runs anyway (s).
+START_TIMEOUT = 5.0
 #: Most messages handed over in one batch (the rest wait for the next round).
 MAX_BATCH = 1024
 
@@ -78,16 +80,34 @@ class WrenchInput:
         self._on_error = on_error
         self._on_idle = on_idle
         self._stop = threading.Event()
+        self._up = threading.Event()   #: the thread is ready to serve (or has ended)
+        self._go = threading.Event()   #: the thread may take messages
         self.coalesce = 0.0   #: seconds to wait after a wake-up before draining (batches at high rates)
         self._thread = threading.Thread(target=self._run, name=f'wrench input {self.topic}', daemon=True)
         #: The thread's name for the OS (``in /wrench`` for the node), cut to Linux's 15 bytes.
         self.os_thread_name = f'in {self.topic}'.encode()[:15].decode(errors='ignore')
         self.wakeups = 0
 
-    def start(self) -> None:
-        """Start serving the subscription."""
+    def start(self, before_serving: Callable[[], None] | None = None) -> None:
+        """Start serving the subscription.
+
+        ``before_serving`` runs here, in the caller's thread, once the input
+        thread is up and before it takes its first message: the last thing
+        before the first sample, so whatever it warms is still warm then.  If
+        it raises, the input is stopped (as by :meth:`stop`) and the error
+        propagates.
+        """
         _RUNNING.add(self)
         self._thread.start()
+        try:
+            if before_serving is not None:
+                self._up.wait(START_TIMEOUT)
+                before_serving()
+        except BaseException:
+            self.stop()
+            raise
+        finally:
+            self._go.set()
 
     def _take(self) -> list[bytes]:
         batch: list[bytes] = []
@@ -106,6 +126,9 @@ class WrenchInput:
         except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
             self._on_error(exc)
             return
+        finally:
+            self._up.set()
+        self._go.wait()
         while not self._stop.is_set():
             try:
                 if not self._context.ok():
@@ -133,6 +156,7 @@ class WrenchInput:
         if self._stop.is_set():
             return
         self._stop.set()
+        self._go.set()   # a thread still held before serving ends now
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=2 * WAIT_NS / 1e9 + 1.0)
         _RUNNING.discard(self)

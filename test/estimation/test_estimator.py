@@ -73,3 +73,26 @@ def test_random_tasks_sample_equals_batch():
         for i in range(50):
             one = estimator.sample(six[i].tolist(), '')
             assert one.compatible.tolist() == batch.compatible[i].tolist()
+
+
+def test_a_warmed_estimator_keeps_the_minimal_sets_of_the_same_task_only():
+    old_config = build_config({'task_file': TASK})
+    old = Estimator(old_config)
+    rng = np.random.default_rng(4)
+    six = rng.normal(0, 4, (200, 6))
+    six[:, 3:] *= 0.04
+    for row in six:
+        old.sample(row.tolist(), '')
+    assert old._minimal_of
+    new_config = build_config({'task_file': TASK, 'epsilon.tau': 0.3}, previous=old_config)   # same Task object
+    new = Estimator(new_config)
+    new.warm_from(old)
+    assert new._minimal_of == old._minimal_of and new._minimal_of is not old._minimal_of
+    batch = new.classify(six[:, :3], six[:, 3:])   # and still right under its own epsilon
+    for i, row in enumerate(six):
+        one = new.sample(row.tolist(), '')
+        assert one.compatible.tolist() == batch.compatible[i].tolist()
+        assert one.minimal.tolist() == batch.minimal[i].tolist()
+    reloaded = Estimator(build_config({'task_file': TASK}))   # the same file loaded again: another Task
+    reloaded.warm_from(old)
+    assert reloaded._minimal_of == {}

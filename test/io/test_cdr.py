@@ -169,3 +169,32 @@ def test_encoded_estimates_deserialise_to_the_same_message(frame):
             again = encoder.encode_prefix(sec, nanosec, frame, estimate, posterior[estimate], np.array(posterior),
                                           time_in, mask, bool(k % 2), note)
             assert EstimateEncoder.finish(again, samples) == data
+
+
+def test_a_warmed_encoder_starts_from_a_copy_of_the_caches_of_one_with_the_same_names():
+    from contact_state_estimator.io.cdr import EstimateEncoder
+    names = [f's{i}' for i in range(6)]
+    old, old_estimates = SituationsEncoder('t', names), EstimateEncoder('t', names)
+    rng = np.random.default_rng(11)
+    rows = [rng.random(6) < 0.5 for _ in range(20)]
+    for k, compatible in enumerate(rows):
+        old.encode_flags(k, 0, 'ab', compatible, compatible, bool(k % 2), (1.0, 2.0, 3.0))
+        old_estimates.encode_prefix(k, 0, 'ab', k % 6, 0.5, np.full(6, 1 / 6), 0.1, compatible, False, '')
+    new, new_estimates = SituationsEncoder('t', names), EstimateEncoder('t', names)
+    new.warm_from(old)
+    new_estimates.warm_from(old_estimates)
+    assert new._middles == old._middles and new._middles is not old._middles
+    assert new._cached_bytes == old._cached_bytes   # recounted from the copy
+    assert new_estimates._heads == old_estimates._heads and new_estimates._fused == old_estimates._fused
+    for k, compatible in enumerate(rows):   # the same bytes as encoded afresh
+        fresh = SituationsEncoder('t', names)
+        assert new.encode_flags(k, 7, 'ab', compatible, compatible, bool(k % 2), (4.0, 5.0, 6.0)) == \
+            fresh.encode_flags(k, 7, 'ab', compatible, compatible, bool(k % 2), (4.0, 5.0, 6.0))
+    new.encode_flags(0, 0, 'cd', rows[0], rows[0], False, (0.0, 0.0, 0.0))
+    assert ('cd', rows[0].tobytes(), False) not in old._middles   # the copy is the new one's own
+    for other in (SituationsEncoder('other task', names), SituationsEncoder('t', names[:5] + ['x'])):
+        other.warm_from(old)   # another task or other names: nothing is taken
+        assert other._middles == {} and other._cached_bytes == 0
+    other_estimates = EstimateEncoder('t', names[::-1])
+    other_estimates.warm_from(old_estimates)
+    assert other_estimates._heads == {} and other_estimates._fused == {}

@@ -14,7 +14,7 @@ from std_srvs.srv import Trigger
 
 from contact_state_estimator import TaskError, compiled, load_task
 from contact_state_estimator.estimation.sensor import SensorModel
-from contact_state_estimator.ros.node import ContactStateEstimatorNode
+from contact_state_estimator.ros.node import ContactStateEstimatorNode, _Snapshot
 from contact_state_estimator.tasks.synthetic import labelled_samples
 from contact_state_msgs.srv import Classify
 
@@ -421,3 +421,25 @@ def test_a_parameter_change_applies_between_samples(ros):
                                           ).successful
     after = send(node, probe, [wrench_msg(*PUSH, 'block', sec=2)])
     assert before[0].uninformative is False and after[0].uninformative is True
+
+
+def test_a_parameter_set_keeps_the_caches_of_the_same_task_and_a_new_task_file_does_not(ros, tmp_path):
+    node, probe = start(ros)
+    first = send(node, probe, [wrench_msg(*PUSH, 'block', sec=1)])[0]
+    old = node._snapshot
+    assert node.set_parameters([Parameter('epsilon.tau', value=0.021)])[0].successful
+    new = node._snapshot
+    assert new is not old and new.estimator.task is old.estimator.task
+    assert set(old.encoder._middles) <= set(new.encoder._middles)   # the PUSH's set, among others
+    assert set(old.estimator._minimal_of) <= set(new.estimator._minimal_of)
+    again = send(node, probe, [wrench_msg(*PUSH, 'block', sec=2)])[0]
+    assert (list(again.compatible), list(again.minimal)) == (list(first.compatible), list(first.minimal))
+    copy = tmp_path / 'same_names.yaml'   # the same task and names, loaded afresh: nothing is carried over
+    copy.write_text(Path(TASK).read_text())
+    assert node.set_parameters([Parameter('task_file', value=str(copy))])[0].successful
+    reloaded = node._snapshot
+    assert reloaded.estimator.task is not new.estimator.task
+    fresh = _Snapshot.of(node.config)   # what a snapshot built without a previous one holds: its rehearsal's
+    assert set(reloaded.encoder._middles) == set(fresh.encoder._middles)
+    assert set(reloaded.estimator._minimal_of) == set(fresh.estimator._minimal_of)
+    assert set(new.encoder._middles) - set(fresh.encoder._middles)   # so something was not carried over

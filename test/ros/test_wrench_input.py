@@ -1,0 +1,77 @@
+"""The raw input thread: what runs before it serves, and what happens when that fails."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from geometry_msgs.msg import WrenchStamped
+import pytest
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_helpers import wrench_msg
+
+from contact_state_estimator.ros.wrench_input import WrenchInput
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _input(ros, batches: list[list[bytes]]) -> tuple[Node, WrenchInput, object]:
+    context, _, nodes = ros
+    node = Node('input_test', context=context)
+    nodes.append(node)
+    pub = node.create_publisher(WrenchStamped, 'wrench', RELIABLE)
+    errors: list[BaseException] = []
+    return node, WrenchInput(node, WrenchStamped, 'wrench', RELIABLE, batches.append, errors.append), pub
+
+
+def _wait_matched(pub, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert pub.get_subscription_count() >= 1
+
+
+def test_before_serving_runs_in_the_callers_thread_once_the_thread_is_up_and_before_any_take(ros):
+    batches: list[list[bytes]] = []
+    _, wrench_input, pub = _input(ros, batches)
+    _wait_matched(pub)
+    seen: dict[str, object] = {}
+
+    def before_serving() -> None:
+        seen['thread'] = threading.current_thread()
+        seen['up'] = wrench_input._thread.is_alive()
+        for k in range(5):   # delivered while it runs: not taken until it returns
+            pub.publish(wrench_msg([0.0, float(k), 0.0], [0.0, 0.0, 0.0], 'block', sec=k))
+        time.sleep(0.3)
+        seen['taken'] = sum(len(b) for b in batches)
+
+    wrench_input.start(before_serving=before_serving)
+    try:
+        assert seen == {'thread': threading.current_thread(), 'up': True, 'taken': 0}
+        deadline = time.monotonic() + 10.0
+        while sum(len(b) for b in batches) < 5 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sum(len(b) for b in batches) == 5   # then served, none lost
+    finally:
+        wrench_input.stop()
+
+
+def test_a_failing_before_serving_stops_the_input_and_propagates(ros):
+    batches: list[list[bytes]] = []
+    _, wrench_input, _ = _input(ros, batches)
+
+    def before_serving() -> None:
+        raise RuntimeError('rehearsal failed')
+
+    with pytest.raises(RuntimeError, match='rehearsal failed'):
+        wrench_input.start(before_serving=before_serving)
+    assert not wrench_input._thread.is_alive()
+    wrench_input.stop()   # a second stop does nothing
+
+
+def test_an_input_stopped_at_once_ends_its_thread(ros):
+    _, wrench_input, _ = _input(ros, [])
+    wrench_input.start()
+    wrench_input.stop()
+    assert not wrench_input._thread.is_alive()
