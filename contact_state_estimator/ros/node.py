@@ -160,8 +160,8 @@ class _Snapshot:
         estimates = EstimateEncoder(config.task.name, estimator.names)
         if previous is not None:
             fusion.carry_from(previous.fusion)
-            estimator.warm_from(previous.estimator)
-            if previous.fusion.task is config.task:   # the same minimal sets: the encoded bytes still hold
+            if previous.fusion.task is config.task:   # the same minimal sets: what is cached still holds
+                estimator.warm_from(previous.estimator)
                 encoder.warm_from(previous.encoder)
                 estimates.warm_from(previous.estimates)
         snapshot = cls(estimator, encoder,
