@@ -40,6 +40,7 @@ Run alone: ``.venv/bin/python benchmarks/node_bench.py --cases rate --rates 1000
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 from pathlib import Path
 import signal
@@ -133,12 +134,14 @@ def diagnostic_values(msg: Any) -> dict[str, str]:
     return {kv.key: kv.value for status in msg.status for kv in status.values}
 
 
-def receive(out: Path, idle: float, estimates: bool = False) -> int:
+def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
     It drains its subscription raw in the node's own input loop (``WrenchInput`` is generic), so that
     the receiver keeps up at 7 kHz; an executor callback per message would not.  With ``estimates``
     it also subscribes to contact_estimate (and counts them): the node then encodes and publishes both.
+    ``lean``: it only keeps the results and their arrival times during the run, and reads their stamps,
+    ``samples`` and sets after it (else it reads them as they arrive, as before 2026-12-15).
     """
     from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
@@ -157,13 +160,20 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
     sets: list[bytes] = []
     last = [time.monotonic()]
 
+    kept: list[bytes] = []             #: lean: the results as received, read after the run
+    arrivals: list[tuple[int, int]] = []   #: lean: (arrival, how many results) per wake-up
+
     def on_batch(batch: list[bytes]) -> None:
         now = time.time_ns()
-        for data in batch:
-            sec, nanosec = struct.unpack_from('<iI', data, 4)
-            samples = struct.unpack_from('<I', data, len(data) - 4)[0]
-            rows.append((sec * 10**9 + nanosec, now, samples))
-            sets.append(compatible_names(data))
+        if lean:
+            kept.extend(batch)
+            arrivals.append((now, len(batch)))
+        else:
+            for data in batch:
+                sec, nanosec = struct.unpack_from('<iI', data, 4)
+                samples = struct.unpack_from('<I', data, len(data) - 4)[0]
+                rows.append((sec * 10**9 + nanosec, now, samples))
+                sets.append(compatible_names(data))
         last[0] = time.monotonic()
 
     rclpy.init()
@@ -184,7 +194,7 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
         estimate_input = WrenchInput(node, ContactEstimate, 'contact_estimate', OUTPUT_QOS, count, print)
         estimate_input.start()
     start = time.monotonic()
-    while time.monotonic() - last[0] < idle or (not rows and time.monotonic() - start < 60):
+    while time.monotonic() - last[0] < idle or (not (rows or kept) and time.monotonic() - start < 60):
         time.sleep(0.05)
     # The node's count is read from diagnostics (every second): wait for one sent after the last result (a
     # loaded machine can delay the node's executor thread by seconds), for at most 30 s more; the echoes send
@@ -194,6 +204,12 @@ def receive(out: Path, idle: float, estimates: bool = False) -> int:
         time.sleep(0.05)
     results.stop()
     diagnostics.stop()
+    results_of = iter(kept)
+    for now, n in arrivals:
+        for data in itertools.islice(results_of, n):
+            sec, nanosec = struct.unpack_from('<iI', data, 4)
+            rows.append((sec * 10**9 + nanosec, now, struct.unpack_from('<I', data, len(data) - 4)[0]))
+            sets.append(compatible_names(data))
     Path(str(out) + '.received').write_text(f'{taken[0]}')
     Path(str(out) + '.loops').write_text(loops[0])
     if estimates:
@@ -339,7 +355,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
-             compiled: bool = True) -> dict[str, Any]:
+             compiled: bool = True, lean: bool = True) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
@@ -355,10 +371,16 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
 
     ``compiled`` False: the node runs its inner loops as numpy calls (``CONTACT_STATE_ESTIMATOR_COMPILED=off``);
     the result's ``loops`` is what the node's diagnostics said they ran as.
+
+    ``lean`` (the default since 2026-12-15): this process publishes pre-serialized inputs (each row serialized
+    once, its stamp written in at send time) and the receiver reads its results after the run; False: this
+    process publishes message objects and the receiver reads each result as it arrives, the harness of the
+    figures before that date, which costs the two neighbours of the node more CPU.
     """
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
 
     from contact_state_estimator.ros.messages import wrench_msg
 
@@ -396,7 +418,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
     receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
-                                + (['--estimates'] if estimates else []), env=env)
+                                + (['--estimates'] if estimates else []) + ([] if lean else ['--online']), env=env)
     setter = None
     rss: list[float] = []
     rclpy.init()
@@ -423,6 +445,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         threads0 = _thread_cpu(node_proc.pid)
         self0, wall0 = _self_cpu(), time.monotonic()
         rows = _wrenches(2800 if steady else 1000, steady=steady)
+        templates = [serialize_message(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block')) for f in rows]
         sent = 0
         sent_stamps: list[int] = []
         start = time.perf_counter()
@@ -432,9 +455,13 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             # Catch-up pacing: publish whatever is due, then sleep 0.2 ms (no busy wait).
             due = min(total, int((time.perf_counter() - start) * rate) + 1)
             while sent < due:
-                f = rows[sent % len(rows)]
                 now = time.time_ns()
-                pub.publish(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block', now // 10**9, now % 10**9))
+                if lean:   # the serialized row with this stamp (bytes 4-12: header.stamp after the encapsulation)
+                    template = templates[sent % len(templates)]
+                    pub.publish(template[:4] + struct.pack('<iI', now // 10**9, now % 10**9) + template[12:])
+                else:
+                    f = rows[sent % len(rows)]
+                    pub.publish(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block', now // 10**9, now % 10**9))
                 sent_stamps.append(now)
                 sent += 1
             if rss_every and time.monotonic() >= next_rss:
@@ -845,11 +872,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--cases', nargs='+', default=list(CASES), choices=CASES)
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
+    parser.add_argument('--online', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, not lean
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
-        return receive(args.receive, idle=3.0, estimates=args.estimates)
+        return receive(args.receive, idle=3.0, estimates=args.estimates, lean=not args.online)
     if args.echo:
         return echo()
     if args.set_params:
