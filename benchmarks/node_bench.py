@@ -7,6 +7,14 @@ the compatible set).  Reported per case: sent, accounted for (the sum of
 ``samples``), drops, publish-to-result latency, and each process's CPU, and
 for the node its RSS.
 
+The two neighbours are kept light, as a driver and a consumer in C++ would
+be (the "lean" harness, the default since 2026-12-15): the publisher sends
+each input pre-serialized, its stamp written into a row serialized once, and
+the receiver only keeps what it takes and when, and reads stamps, ``samples``
+and sets after the run.  ``run_case(..., lean=False)`` is the harness of the
+earlier figures (message objects published, results read as they arrive),
+kept for A/Bs.
+
 The **echo** is the ceiling: the same wrench thread (``WrenchInput``), the
 same raw decode and encode and ``publish(bytes)``, but no classification.
 
@@ -134,6 +142,12 @@ def diagnostic_values(msg: Any) -> dict[str, str]:
     return {kv.key: kv.value for status in msg.status for kv in status.values}
 
 
+def wakeups_of(values: dict[str, str], default: int = -1) -> int:
+    """The node's input wake-ups from its diagnostics' values ('input wake-ups': 'N (x samples a wake-up)')."""
+    text = values.get('input wake-ups', '')
+    return int(text.split()[0]) if text else default
+
+
 def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
@@ -155,6 +169,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
     rows: list[tuple[int, int, int]] = []
     estimated = [0]
     taken = [-1]   #: the node's own count of samples received, from its latest diagnostics
+    woken = [-1]   #: the node's input wake-ups, from the same
     loops = ['']   #: what the node's inner loops run as (its diagnostics' 'inner loops')
     diagnosed = [0.0]   #: when the latest diagnostics arrived (time.monotonic())
     sets: list[bytes] = []
@@ -184,6 +199,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
         for data in batch:
             values = diagnostic_values(deserialize_message(data, DiagnosticArray))
             taken[0] = int(values.get('samples received', taken[0]))
+            woken[0] = wakeups_of(values, woken[0])
             loops[0] = values.get('inner loops', loops[0])
             diagnosed[0] = time.monotonic()
     diagnostics = WrenchInput(node, DiagnosticArray, '/diagnostics', QoSProfile(depth=10), on_diagnostics, print)
@@ -210,7 +226,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
             sec, nanosec = struct.unpack_from('<iI', data, 4)
             rows.append((sec * 10**9 + nanosec, now, struct.unpack_from('<I', data, len(data) - 4)[0]))
             sets.append(compatible_names(data))
-    Path(str(out) + '.received').write_text(f'{taken[0]}')
+    Path(str(out) + '.received').write_text(f'{taken[0]} {woken[0]}')
     Path(str(out) + '.loops').write_text(loops[0])
     if estimates:
         estimate_input.stop()
@@ -436,7 +452,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             time.sleep(0.1)
         # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
         # discovery completes on its side); the echoes publish no diagnostics.
-        before = _samples_received_after(node, time.monotonic()) if target == 'node' else -1
+        before, woken_before = _counts_after(node, time.monotonic()) if target == 'node' else (-1, -1)
         if params_rate:
             setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
                                       env=env, stdout=subprocess.PIPE, text=True)
@@ -495,7 +511,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         sets.append(blob[k + 4:k + 4 + n])
         k += 4 + n
     keep = data[:, 0] < WARM_UP * 10**9
-    taken = int(Path(str(out) + '.received').read_text())   # the node's diagnostics' count; -1: none came
+    # the node's diagnostics' counts of samples and wake-ups; -1: none came
+    taken, woken = (int(v) for v in Path(str(out) + '.received').read_text().split())
     data, sets = data[keep], [s for s, ok in zip(sets, keep) if ok]
     lat = (data[:, 1] - data[:, 0]) / 1e6
     accounted = int(data[:, 2].sum())
@@ -513,6 +530,10 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'estimates': int(Path(str(out) + '.estimates').read_text()),
               # samples the node itself received (its diagnostics), less the warm-up ones; -1: unknown
               'node_received': taken - before if taken >= 0 and before >= 0 else -1,
+              # the node's samples per input wake-up over the run (nan: unknown)
+              'per_wakeup': ((taken - before) / (woken - woken_before)
+                             if min(taken, before, woken, woken_before) >= 0 and woken > woken_before
+                             else float('nan')),
               'loops': Path(str(out) + '.loops').read_text(),   # the node's 'inner loops' ('' for the echoes)
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'node_cpus': node_cpus,   # the CPUs the node (or echo) process may run on
@@ -522,16 +543,18 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     return result
 
 
-def _samples_received_after(node: Any, since: float, timeout: float = 10.0) -> int:
-    """'samples received' from the first of the node's diagnostics to arrive after ``since`` + 0.1 s (-1: none)."""
+def _counts_after(node: Any, since: float, timeout: float = 10.0) -> tuple[int, int]:
+    """('samples received', input wake-ups) from the first of the node's diagnostics to arrive after ``since`` +
+    0.1 s (-1: none)."""
     from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
 
-    seen = [-1]
+    seen = [-1, -1]
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         if time.monotonic() >= since + 0.1:
-            seen[0] = int(diagnostic_values(msg).get('samples received', seen[0]))
+            values = diagnostic_values(msg)
+            seen[:] = [int(values.get('samples received', seen[0])), wakeups_of(values, seen[1])]
     sub = node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     deadline = time.monotonic() + timeout
     try:
@@ -539,7 +562,7 @@ def _samples_received_after(node: Any, since: float, timeout: float = 10.0) -> i
             rclpy.spin_once(node, timeout_sec=0.05)
     finally:
         node.destroy_subscription(sub)
-    return seen[0]
+    return seen[0], seen[1]
 
 
 def _consistency(result: dict[str, Any]) -> tuple[int, int]:
@@ -666,6 +689,18 @@ def _row(label: str, r: dict[str, Any]) -> str:
             f'{r["receiver_cpu_s"]:.1f} s | {r["rss0"]:.0f} → {r["rss1"]:.0f} MiB |')
 
 
+def _per_wakeup_median(runs: list[dict[str, Any]]) -> float:
+    """The node's samples per input wake-up, median over ``runs`` (nan where its diagnostics did not say)."""
+    known = [r['per_wakeup'] for r in runs if np.isfinite(r.get('per_wakeup', float('nan')))]
+    return float(np.median(known)) if known else float('nan')
+
+
+def _per_wakeup(runs: list[dict[str, Any]]) -> str:
+    """', x samples a wake-up' (the median over ``runs``), or ''."""
+    median = _per_wakeup_median(runs)
+    return f', {median:.2f} samples a wake-up' if np.isfinite(median) else ''
+
+
 def _threads(runs: list[dict[str, Any]]) -> str:
     """Median CPU per input of each role's threads over ``runs`` (see ``_thread_cpu``)."""
     roles = sorted({role for r in runs for role in r['threads_us']}, key=lambda role: -float(np.median(
@@ -692,8 +727,8 @@ def _interleaved(rate: float, duration: float, repeats: int, arms: dict[str, dic
     for label, runs_of in runs.items():
         loops = sorted({r['loops'] for r in runs_of if r['loops']})
         lines.append(f'- {label}: median {np.median([r["us_per_msg"] for r in runs_of]):.0f} µs/msg, '
-                     f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms; threads {_threads(runs_of)}'
-                     + (f'; loops {", ".join(loops)}.' if loops else '.'))
+                     f'p99 {np.median([r["p99_ms"] for r in runs_of]):.2f} ms{_per_wakeup(runs_of)}; '
+                     f'threads {_threads(runs_of)}' + (f'; loops {", ".join(loops)}.' if loops else '.'))
     return lines + ['']
 
 
@@ -819,7 +854,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
                           f'{[r["drops"] for r in runs[full]]}, {[r["drops"] for r in runs[lean]]}, '
                           f'{[r["drops"] for r in runs[off]]}, echo {[r["drops"] for r in runs["echo"]]}; '
                           f'estimates received (node) {[r["estimates"] for r in runs[full]]}.', '',
-                      f'CPU by thread, medians: node {_threads(runs[full])}; echo {_threads(runs["echo"])}.', '']
+                      f'CPU by thread, medians: node {_threads(runs[full])}; echo {_threads(runs["echo"])}. '
+                      f'The node took {_per_wakeup_median(runs[full]):.2f} samples a wake-up (median).', '']
     if 'coalesce' in cases:
         lines += ['### every_sample at 7,000 Hz with input.coalesce 1 ms', '', *HEADER]
         for k in range(repeats):

@@ -24,10 +24,11 @@ for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True
                       ('lean', dict(target='node', estimates=False)),
                       ('echo', dict(target='echo')),
                       ('profile', dict(target='node', fastdds='off')),
-                      ('numpy', dict(target='node', compiled=False))):
+                      ('numpy', dict(target='node', compiled=False)),
+                      ('old harness', dict(target='node', lean=False))):
     r = nb.run_case(500.0, 1.0, **kwargs)
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
-                                    'threads_us', 'loops')}
+                                    'threads_us', 'loops', 'per_wakeup')}
     out[label]['row'] = nb._row(label, r)
 try:
     nb.build_c_echo()
@@ -57,7 +58,8 @@ def test_node_benchmark_smoke():
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
     node, lean, echo, profile, numpy = out['node'], out['lean'], out['echo'], out['profile'], out['numpy']
-    for r in (node, lean, echo, profile, numpy):   # 500 inputs fit in the queues: every one is accounted for
+    old = out['old harness']   # the harness of the earlier figures (message objects, results read on arrival)
+    for r in (node, lean, echo, profile, numpy, old):   # 500 inputs fit in the queues: every one is accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
     # on_change: few results, each standing for its run; the estimates come with them (and with
@@ -66,6 +68,9 @@ def test_node_benchmark_smoke():
     assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
+    for r in (node, lean, profile, numpy, old):   # the node's samples per input wake-up, from its diagnostics
+        assert r['per_wakeup'] >= 1.0, r['per_wakeup']
+    assert echo['per_wakeup'] != echo['per_wakeup']   # nan: the echo does not say
     assert profile['node_received'] == 500   # the node without the shipped Fast DDS profile (it is the default)
     # the inner loops each arm asked for, as the node's diagnostics reported them
     assert node['loops'] == out['status'] and numpy['loops'] == 'numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off)'

@@ -753,6 +753,9 @@ class ContactStateEstimatorNode(Node):
                        ('estimate probability', f'{tracker.probability:.3f}')]
         else:
             values.append(('tracking', 'off'))
+        wakeups, received = self._input.wakeups, self.stats.received
+        values.append(('input wake-ups', f'{wakeups} ({received / wakeups:.2f} samples a wake-up)' if wakeups
+                       else '0'))
         values.append(('cpu wake-up latency', self._latency.describe()))
         values.append(('inner loops', compiled.status()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+import re
 
 import numpy as np
 import pytest
@@ -342,6 +343,9 @@ def test_diagnostics_content(ros):
     assert values['rotated box bound'].startswith('none: exact')
     assert values['inner loops'] == compiled.status()   # e.g. 'compiled (numba 0.68.1)'
     assert values['inner loops'].startswith(('compiled (numba ', 'numpy ('))
+    wakeups, per_wakeup = re.fullmatch(r'(\d+) \((\d+\.\d\d) samples a wake-up\)', values['input wake-ups']).groups()
+    assert 1 <= int(wakeups) <= 2   # the two inputs came in one or two wake-ups of the input thread
+    assert int(wakeups) * float(per_wakeup) == pytest.approx(int(values['samples received']), abs=0.01)
     assert status.level == bytes([1])   # a skipped sample is worth a warning
     # The next period starts afresh: no samples, no time.
     node.publish_diagnostics()
