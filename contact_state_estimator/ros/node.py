@@ -101,8 +101,11 @@ DIAGNOSTICS_TOPIC = '/diagnostics'
 TASK_TOPIC = '~/task'
 TARE_SERVICE = '~/tare'
 CLASSIFY_SERVICE = '~/classify'
-#: Wake-ups that bring at most this many messages take the single-sample path (numpy pays off beyond).
-SMALL_BATCH = 2
+#: Wake-ups that bring at most this many messages take the single-sample path, one by one; larger ones are
+#: classified and tracked as one numpy batch.  With the compiled inner loops the single path costs about
+#: 10.5 us a sample warm, the batch path 33 us a sample for 3 samples, 10.5 for 16 and 5.4 for 256 (in
+#: process, with tracking, 2026-12-15), so batches pay off only beyond 16.
+SMALL_BATCH = 16
 #: While inputs stream, how often the input thread asks DDS whether the results have subscribers (s): a
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from ros_helpers import EPS, TASK, send, stamp_of, start, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import TaskError, compiled, load_task
 from contact_state_estimator.estimation.sensor import SensorModel
+from contact_state_estimator.ros import node as node_module
 from contact_state_estimator.ros.node import ContactStateEstimatorNode, _Snapshot
 from contact_state_estimator.tasks.synthetic import labelled_samples
 from contact_state_msgs.srv import Classify
@@ -380,14 +382,48 @@ def test_malformed_messages_are_counted_and_the_node_lives_on(ros):
     assert [r.header.stamp.sec for r in send(node, probe, [wrench_msg(*PUSH, 'block', sec=4)])] == [4]
 
 
-def test_a_burst_takes_the_batch_path_with_the_same_results(ros):
+def count_batches(node: ContactStateEstimatorNode) -> list[int]:
+    """Wrap the node's batch path: the sizes of the batches it classifies, as they come."""
+    sizes: list[int] = []
+    original = node.process_batch
+
+    def counted(force, torque, frames, sec, nanosec):
+        sizes.append(len(frames))
+        original(force, torque, frames, sec, nanosec)
+    node.process_batch = counted   # type: ignore[method-assign]
+    return sizes
+
+
+def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_larger_one_the_batch_path(ros):
+    node, probe = start(ros, **{'tracking.enabled': True})
+    sizes = count_batches(node)
+    rows = [([0.1 * k, 3.0, 0.0], [0.0, 0.0, 0.12 * (-1) ** k]) for k in range(node_module.SMALL_BATCH + 1)]
+    raw = [serialize_message(wrench_msg(f, t, 'block', sec=k)) for k, (f, t) in enumerate(rows)]
+    node._to_situations = node._to_estimate = True   # both topics subscribed (the probe is)
+    first, first_estimate = len(probe.results), len(probe.estimates)
+    node._on_raw_batch(raw[:-1])
+    assert sizes == []   # SMALL_BATCH messages: one by one
+    node._on_raw_batch(raw)
+    assert sizes == [len(raw)]   # one more: one batch
+    total = 2 * len(raw) - 1
+    assert probe.spin_until(lambda: len(probe.results) - first >= total and
+                            len(probe.estimates) - first_estimate >= total)
+    one_by_one, batched = probe.results[first:first + len(raw) - 1], probe.results[first + len(raw) - 1:]
+    assert [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in one_by_one] == \
+        [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in batched[:-1]]
+
+
+def test_a_burst_takes_the_batch_path_with_the_same_results(ros, monkeypatch):
+    monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # every wake-up with 2 or more messages: the batch path
     node, probe = start(ros)
+    sizes = count_batches(node)
     task = load_task(TASK)
     samples = labelled_samples(np.random.default_rng(12), task, np.array(EPS), 3)
     first = len(probe.results)
     for i, (_, w) in enumerate(samples):   # no waiting: the node drains several per wake-up
         probe.pub.publish(wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], 'block', sec=i))
     assert probe.spin_until(lambda: len(probe.results) - first >= len(samples), 10)
+    assert sizes, 'the burst never took the batch path'
     results = probe.results[first:]
     assert [r.header.stamp.sec for r in results] == list(range(len(samples)))
     for (_, w), result in zip(samples, results):

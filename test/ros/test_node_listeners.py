@@ -15,6 +15,7 @@ from ros_helpers import send, start, wrench_msg
 
 from contact_state_estimator.estimation.estimator import Estimator
 from contact_state_estimator.estimation.fusion import Fusion, fusion_settings
+from contact_state_estimator.ros import node as node_module
 from contact_state_estimator.tasks.sequences import MINI45_EPS
 from contact_state_msgs.msg import ContactEstimate, ContactSituations
 
@@ -60,9 +61,10 @@ def index_of(rows, msg) -> int:
 
 
 @pytest.mark.parametrize('how', ['single', 'batch', 'mixed'])
-def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how):
+def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, monkeypatch):
     """single: one input per wake-up; batch: one burst, drained as batches; mixed: a run held by the
     single-sample path is closed in a batch."""
+    monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # a wake-up with 2 or more messages: the batch path
     node, probe = start(ros, **EPS, **{'output.mode': 'on_change', 'output.max_period': 60.0})
     rows = inputs('AAABBAAAB' if how == 'single' else 'AAAABBBAAB' * 8)
     one_by_one = {'single': len(rows), 'batch': 0, 'mixed': 3}[how]
