@@ -104,8 +104,9 @@ CLASSIFY_SERVICE = '~/classify'
 #: Wake-ups that bring at most this many messages take the single-sample path, one by one; larger ones are
 #: classified and tracked as one numpy batch.  With the compiled inner loops the single path costs about
 #: 10.5 us a sample warm, the batch path 33 us a sample for 3 samples, 10.5 for 16 and 5.4 for 256 (in
-#: process, with tracking, 2026-12-15), so batches pay off only beyond 16.
-SMALL_BATCH = 16
+#: process, with tracking, 2026-12-15); in the node benchmark at 7 kHz with input.coalesce 1 ms (about 15
+#: a wake-up) the batch path was the cheaper one (66 against 72 us a message).
+SMALL_BATCH = 8
 #: While inputs stream, how often the input thread asks DDS whether the results have subscribers (s): a
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).
@@ -245,6 +246,9 @@ class ContactStateEstimatorNode(Node):
         self._arm_markers()
         self._publish_task()
         self._to_situations = self._to_estimate = True   #: contact_situations, contact_estimate subscribed
+        #: Inside a wake-up of a few messages taken one by one: the results and estimates to send at its end,
+        #: each topic in input order (so that a subscriber gets the wake-up's messages together, as from a batch).
+        self._pending: tuple[list[bytes], list[bytes]] | None = None
         self._asked = -math.inf   #: when the input thread last asked DDS (time.monotonic())
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
@@ -428,13 +432,19 @@ class ContactStateEstimatorNode(Node):
 
     def _send_situations(self, situations: bytes | None, samples: int) -> None:
         if situations is not None:
-            self._output.publish(situations + with_samples(samples))
+            if self._pending is None:
+                self._output.publish(situations + with_samples(samples))
+            else:
+                self._pending[0].append(situations + with_samples(samples))
             self.stats.published += 1
         else:
             self.stats.unsent += 1
 
     def _send_estimate(self, estimate: bytes, samples: int) -> None:
-        self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+        if self._pending is None:
+            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+        else:
+            self._pending[1].append(EstimateEncoder.finish(estimate, samples))
 
     def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
         """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
@@ -457,9 +467,21 @@ class ContactStateEstimatorNode(Node):
         now = time.monotonic()
         if now - self._asked >= LISTEN_PERIOD:
             self._ask_listeners(now)
-        if len(raw) <= SMALL_BATCH:
-            for data in raw:
-                self._one(data)
+        if len(raw) == 1:
+            self._one(raw[0])
+            return
+        if len(raw) <= SMALL_BATCH:   # one by one, and the wake-up's results sent together, as the batch path does
+            self._pending = ([], [])
+            try:
+                for data in raw:
+                    self._one(data)
+            finally:
+                situations, estimates = self._pending
+                self._pending = None
+                for message in situations:
+                    self._output.publish(message)
+                for message in estimates:
+                    self._estimate_pub.publish(message)
             return
         decoded = decode_wrenches(raw)
         if decoded.bad:

@@ -395,20 +395,31 @@ def count_batches(node: ContactStateEstimatorNode) -> list[int]:
 
 
 def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_larger_one_the_batch_path(ros):
+    """Both send a wake-up's results together; a wake-up of one message sends at once."""
     node, probe = start(ros, **{'tracking.enabled': True})
     sizes = count_batches(node)
     rows = [([0.1 * k, 3.0, 0.0], [0.0, 0.0, 0.12 * (-1) ** k]) for k in range(node_module.SMALL_BATCH + 1)]
     raw = [serialize_message(wrench_msg(f, t, 'block', sec=k)) for k, (f, t) in enumerate(rows)]
     node._to_situations = node._to_estimate = True   # both topics subscribed (the probe is)
     first, first_estimate = len(probe.results), len(probe.estimates)
+    sent: list[str] = []
+    for topic, publisher in (('situations', node._output), ('estimate', node._estimate_pub)):
+        publish = publisher.publish
+        publisher.publish = lambda data, topic=topic, publish=publish: sent.append(topic) or publish(data)
     node._on_raw_batch(raw[:-1])
     assert sizes == []   # SMALL_BATCH messages: one by one
+    # and sent together at the end of the wake-up, each topic in input order, as from the batch path
+    assert sent == ['situations'] * (len(raw) - 1) + ['estimate'] * (len(raw) - 1)
+    node._on_raw_batch(raw[:1])   # a single message is sent as soon as it is classified
+    assert sent[-2:] == ['situations', 'estimate']
+    del sent[:]
     node._on_raw_batch(raw)
     assert sizes == [len(raw)]   # one more: one batch
-    total = 2 * len(raw) - 1
+    assert sent == ['situations'] * len(raw) + ['estimate'] * len(raw)
+    total = 2 * len(raw)
     assert probe.spin_until(lambda: len(probe.results) - first >= total and
                             len(probe.estimates) - first_estimate >= total)
-    one_by_one, batched = probe.results[first:first + len(raw) - 1], probe.results[first + len(raw) - 1:]
+    one_by_one, batched = probe.results[first:first + len(raw) - 1], probe.results[first + len(raw):]
     assert [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in one_by_one] == \
         [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in batched[:-1]]
 
