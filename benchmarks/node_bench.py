@@ -220,6 +220,9 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
         time.sleep(0.05)
     results.stop()
     diagnostics.stop()
+    if estimates:
+        estimate_input.stop()
+    cpu = _self_cpu()   # what receiving cost, before the results are read (lean) and saved
     results_of = iter(kept)
     for now, n in arrivals:
         for data in itertools.islice(results_of, n):
@@ -228,12 +231,9 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
             sets.append(compatible_names(data))
     Path(str(out) + '.received').write_text(f'{taken[0]} {woken[0]}')
     Path(str(out) + '.loops').write_text(loops[0])
-    if estimates:
-        estimate_input.stop()
     Path(str(out) + '.estimates').write_text(f'{estimated[0]}')
     np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
     Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
-    cpu = _self_cpu()
     Path(str(out) + '.cpu').write_text(f'{cpu}')
     rclpy.try_shutdown()
     return 0

@@ -248,7 +248,7 @@ class ContactStateEstimatorNode(Node):
         self._to_situations = self._to_estimate = True   #: contact_situations, contact_estimate subscribed
         #: Inside a wake-up of a few messages taken one by one: the results and estimates to send at its end,
         #: each topic in input order (so that a subscriber gets the wake-up's messages together, as from a batch).
-        self._pending: tuple[list[bytes], list[bytes]] | None = None
+        self._wake_up_sends: tuple[list[bytes], list[bytes]] | None = None
         self._asked = -math.inf   #: when the input thread last asked DDS (time.monotonic())
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
@@ -432,19 +432,19 @@ class ContactStateEstimatorNode(Node):
 
     def _send_situations(self, situations: bytes | None, samples: int) -> None:
         if situations is not None:
-            if self._pending is None:
+            if self._wake_up_sends is None:
                 self._output.publish(situations + with_samples(samples))
             else:
-                self._pending[0].append(situations + with_samples(samples))
+                self._wake_up_sends[0].append(situations + with_samples(samples))
             self.stats.published += 1
         else:
             self.stats.unsent += 1
 
     def _send_estimate(self, estimate: bytes, samples: int) -> None:
-        if self._pending is None:
+        if self._wake_up_sends is None:
             self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
         else:
-            self._pending[1].append(EstimateEncoder.finish(estimate, samples))
+            self._wake_up_sends[1].append(EstimateEncoder.finish(estimate, samples))
 
     def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
         """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
@@ -471,13 +471,13 @@ class ContactStateEstimatorNode(Node):
             self._one(raw[0])
             return
         if len(raw) <= SMALL_BATCH:   # one by one, and the wake-up's results sent together, as the batch path does
-            self._pending = ([], [])
+            self._wake_up_sends = ([], [])
             try:
                 for data in raw:
                     self._one(data)
             finally:
-                situations, estimates = self._pending
-                self._pending = None
+                situations, estimates = self._wake_up_sends
+                self._wake_up_sends = None
                 for message in situations:
                     self._output.publish(message)
                 for message in estimates:

@@ -424,6 +424,37 @@ def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_lar
         [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in batched[:-1]]
 
 
+def test_parameter_sets_while_wake_ups_of_a_few_messages_stream_all_apply(ros):
+    """A wake-up's results held to its end and a parameter set being validated are separate state."""
+    import threading
+
+    node, probe = start(ros)
+    raw = [serialize_message(wrench_msg([0.1 * k, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=k)) for k in range(3)]
+    assert 1 < len(raw) <= node_module.SMALL_BATCH
+    node._to_situations = node._to_estimate = True
+    stop = threading.Event()
+    errors: list[BaseException] = []
+
+    def stream() -> None:
+        while not stop.is_set():
+            try:
+                node._on_raw_batch(raw)
+            except BaseException as exc:  # noqa: BLE001 - reported below
+                errors.append(exc)
+                return
+    streamer = threading.Thread(target=stream)
+    streamer.start()
+    try:
+        for k in range(40):
+            tau = 0.001 + 0.0001 * k
+            assert node.set_parameters([Parameter('epsilon.tau', value=tau)])[0].successful
+            assert node.config.eps[2] == tau
+    finally:
+        stop.set()
+        streamer.join(10)
+    assert errors == [] and node.stats.errors == 0
+
+
 def test_a_burst_takes_the_batch_path_with_the_same_results(ros, monkeypatch):
     monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # every wake-up with 2 or more messages: the batch path
     node, probe = start(ros)
