@@ -432,19 +432,21 @@ class ContactStateEstimatorNode(Node):
 
     def _send_situations(self, situations: bytes | None, samples: int) -> None:
         if situations is not None:
+            message = situations + with_samples(samples)
             if self._wake_up_sends is None:
-                self._output.publish(situations + with_samples(samples))
+                self._output.publish(message)
             else:
-                self._wake_up_sends[0].append(situations + with_samples(samples))
+                self._wake_up_sends[0].append(message)
             self.stats.published += 1
         else:
             self.stats.unsent += 1
 
     def _send_estimate(self, estimate: bytes, samples: int) -> None:
+        message = EstimateEncoder.finish(estimate, samples)
         if self._wake_up_sends is None:
-            self._estimate_pub.publish(EstimateEncoder.finish(estimate, samples))
+            self._estimate_pub.publish(message)
         else:
-            self._wake_up_sends[1].append(EstimateEncoder.finish(estimate, samples))
+            self._wake_up_sends[1].append(message)
 
     def _send_held(self, snapshot: _Snapshot, samples: int, to_situations: bool, to_estimate: bool) -> None:
         """Publish the on_change run's held result (encoded now), standing for ``samples``; then hold nothing."""
