@@ -5,7 +5,7 @@
  * and for each publish a pre-serialized ContactSituations on 'contact_situations' (reliable, depth
  * 1000) with the input's header stamp copied in.  The result's bytes come from the file argv[1]
  * (written by node_bench with the Python encoder).  SIGINT or SIGTERM ends it with exit code 0.
- * node_bench.build_c_echo() compiles it against the ROS headers and libraries it finds. */
+ * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
 #include <rcl/rcl.h>
 #include <rcl/error_handling.h>
 #include <rmw/qos_profiles.h>

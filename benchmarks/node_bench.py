@@ -185,9 +185,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
             arrivals.append((now, len(batch)))
         else:
             for data in batch:
-                sec, nanosec = struct.unpack_from('<iI', data, 4)
-                samples = struct.unpack_from('<I', data, len(data) - 4)[0]
-                rows.append((sec * 10**9 + nanosec, now, samples))
+                rows.append(result_row(data, now))
                 sets.append(compatible_names(data))
         last[0] = time.monotonic()
 
@@ -226,17 +224,49 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
     results_of = iter(kept)
     for now, n in arrivals:
         for data in itertools.islice(results_of, n):
-            sec, nanosec = struct.unpack_from('<iI', data, 4)
-            rows.append((sec * 10**9 + nanosec, now, struct.unpack_from('<I', data, len(data) - 4)[0]))
+            rows.append(result_row(data, now))
             sets.append(compatible_names(data))
-    Path(str(out) + '.received').write_text(f'{taken[0]} {woken[0]}')
-    Path(str(out) + '.loops').write_text(loops[0])
+    _save_counts(out, taken[0], woken[0], loops[0])
     Path(str(out) + '.estimates').write_text(f'{estimated[0]}')
-    np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
-    Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
+    _save_results(out, rows, sets)
     Path(str(out) + '.cpu').write_text(f'{cpu}')
     rclpy.try_shutdown()
     return 0
+
+
+def result_row(data: bytes, arrival: int) -> tuple[int, int, int]:
+    """(header stamp in ns, ``arrival``, ``samples``) of a serialized ContactSituations."""
+    sec, nanosec = struct.unpack_from('<iI', data, 4)
+    return sec * 10**9 + nanosec, arrival, struct.unpack_from('<I', data, len(data) - 4)[0]
+
+
+def _save_results(out: Path, rows: list[tuple[int, int, int]], sets: list[bytes]) -> None:
+    """The receiver's results as ``run_case`` reads them: ``out`` (stamp, arrival, samples) and ``out.sets``."""
+    np.save(out, np.array(rows, dtype=np.int64).reshape(-1, 3))
+    Path(str(out) + '.sets').write_bytes(b''.join(struct.pack('<I', len(s)) + s for s in sets))
+
+
+def _save_counts(out: Path, taken: int, woken: int, loops: str) -> None:
+    """The node's counts from its diagnostics (-1: none came) and its 'inner loops', as ``run_case`` reads them."""
+    Path(str(out) + '.received').write_text(f'{taken} {woken}')
+    Path(str(out) + '.loops').write_text(loops)
+
+
+def read_c_results(out: Path) -> int:
+    """Turn the C receiver's ``out.raw`` (int64 arrival, uint32 length, bytes per result) into ``out`` and
+    ``out.sets``, as the Python receiver writes them; the number of results."""
+    blob = Path(str(out) + '.raw').read_bytes()
+    rows, sets, k = [], [], 0
+    while k < len(blob):
+        arrival, n = struct.unpack_from('<qI', blob, k)
+        data = blob[k + 12:k + 12 + n]
+        if len(data) != n:
+            raise ValueError(f'{out}.raw: a result of {n} bytes cut short at byte {k} of {len(blob)}')
+        rows.append(result_row(data, arrival))
+        sets.append(compatible_names(data))
+        k += 12 + n
+    _save_results(out, rows, sets)
+    return len(rows)
 
 
 def echo() -> int:
@@ -274,8 +304,9 @@ def echo() -> int:
 
 
 C_ECHO_SOURCE = ROOT / 'benchmarks' / 'c_echo.c'
-C_ECHO_LIBS = ['rcl', 'rmw', 'rcutils', 'geometry_msgs__rosidl_typesupport_c',
-               'contact_state_msgs__rosidl_typesupport_c']
+C_RECEIVER_SOURCE = ROOT / 'benchmarks' / 'c_receiver.c'
+C_LIBS = ['rcl', 'rmw', 'rcutils', 'geometry_msgs__rosidl_typesupport_c',
+          'contact_state_msgs__rosidl_typesupport_c']
 
 
 def _ros_prefixes() -> list[Path]:
@@ -284,8 +315,9 @@ def _ros_prefixes() -> list[Path]:
     return [p for k, p in enumerate(prefixes) if p not in prefixes[:k]]
 
 
-def build_c_echo(out_dir: Path | None = None) -> Path:
-    """Compile ``c_echo.c`` (once per source change) with gcc; the executable. Raises RuntimeError if it cannot.
+def build_c_program(source: Path, out_dir: Path | None = None) -> Path:
+    """Compile one of the benchmark's C programs on rcl (once per source change) with gcc; the executable.
+    Raises RuntimeError if it cannot.
 
     Each ROS package keeps its headers in ``include/<package>/``; the wheels' libraries need the
     directories of ``LD_LIBRARY_PATH`` (set when rclpy is imported) to link, and some of them refer to
@@ -295,9 +327,9 @@ def build_c_echo(out_dir: Path | None = None) -> Path:
 
     import rclpy  # noqa: F401 - sets LD_LIBRARY_PATH to the wheels' library folders
 
-    out_dir = out_dir or Path(sys.prefix) / 'build' / 'c_echo'
-    exe = out_dir / 'c_echo'
-    if exe.exists() and exe.stat().st_mtime >= C_ECHO_SOURCE.stat().st_mtime:
+    out_dir = out_dir or Path(sys.prefix) / 'build' / source.stem
+    exe = out_dir / source.stem
+    if exe.exists() and exe.stat().st_mtime >= source.stat().st_mtime:
         return exe
     out_dir.mkdir(parents=True, exist_ok=True)
     includes = [f'-I{d}' for p in _ros_prefixes() if (p / 'include').is_dir()
@@ -306,18 +338,23 @@ def build_c_echo(out_dir: Path | None = None) -> Path:
     runtime = [d for d in os.environ.get('LD_LIBRARY_PATH', '').split(os.pathsep) if d]
     python_lib = str(sysconfig.get_config_var('LIBDIR'))
     version = sysconfig.get_config_var('LDVERSION') or f'{sys.version_info[0]}.{sys.version_info[1]}'
-    command = ['gcc', '-O2', '-o', str(exe), str(C_ECHO_SOURCE), *includes,
+    command = ['gcc', '-O2', '-o', str(exe), str(source), *includes,
                *[f'-L{d}' for d in libs], *[f'-Wl,-rpath,{d}' for d in libs],
                *[f'-Wl,-rpath-link,{d}' for d in runtime],
                '-Wl,--no-as-needed', f'-L{python_lib}', f'-lpython{version}', f'-Wl,-rpath,{python_lib}',
-               *[f'-l{lib}' for lib in C_ECHO_LIBS], '-Wl,--unresolved-symbols=ignore-in-shared-libs']
+               *[f'-l{lib}' for lib in C_LIBS], '-Wl,--unresolved-symbols=ignore-in-shared-libs']
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=120)
     except (OSError, subprocess.TimeoutExpired) as exc:
-        raise RuntimeError(f'cannot build the C echo: {exc}') from exc
+        raise RuntimeError(f'cannot build {source.name}: {exc}') from exc
     if done.returncode != 0:
-        raise RuntimeError(f'cannot build the C echo (gcc exit {done.returncode}): {done.stderr[-2000:]}')
+        raise RuntimeError(f'cannot build {source.name} (gcc exit {done.returncode}): {done.stderr[-2000:]}')
     return exe
+
+
+def build_c_echo(out_dir: Path | None = None) -> Path:
+    """The C echo's executable (``build_c_program`` of ``c_echo.c``)."""
+    return build_c_program(C_ECHO_SOURCE, out_dir)
 
 
 def c_echo_command(work: Path) -> list[str]:
@@ -371,7 +408,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
-             compiled: bool = True, lean: bool = True) -> dict[str, Any]:
+             compiled: bool = True, lean: bool = True, receiver: str = 'python') -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
@@ -392,7 +429,13 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     once, its stamp written in at send time) and the receiver reads its results after the run; False: this
     process publishes message objects and the receiver reads each result as it arrives, the harness of the
     figures before that date, which costs the two neighbours of the node more CPU.
+
+    ``receiver`` 'c': the results are taken by ``benchmarks/c_receiver.c`` (rcl, no Python: a consumer as a
+    C++ controller would be; the node's diagnostics are then read by this process after the run) instead of
+    the Python receiver (``lean`` then only concerns the publisher).
     """
+    if receiver not in ('python', 'c'):
+        raise ValueError(f"receiver must be 'python' or 'c', not {receiver!r}")
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -433,8 +476,13 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                  preexec_fn=(lambda: os.sched_setaffinity(0, alone)) if alone != every_cpu else None)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and target == 'node' and tracking
-    receiver = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
-                                + (['--estimates'] if estimates else []) + ([] if lean else ['--online']), env=env)
+    if receiver == 'c':
+        receiver_proc = subprocess.Popen([str(build_c_program(C_RECEIVER_SOURCE)), str(out), '3.0',
+                                          '1' if estimates else '0'], env=env)
+    else:
+        receiver_proc = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
+                                         + (['--estimates'] if estimates else []) + ([] if lean else ['--online']),
+                                         env=env)
     setter = None
     rss: list[float] = []
     rclpy.init()
@@ -452,7 +500,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             time.sleep(0.1)
         # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
         # discovery completes on its side); the echoes publish no diagnostics.
-        before, woken_before = _counts_after(node, time.monotonic()) if target == 'node' else (-1, -1)
+        before, woken_before, _ = _counts_after(node, time.monotonic()) if target == 'node' else (-1, -1, '')
         if params_rate:
             setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
                                       env=env, stdout=subprocess.PIPE, text=True)
@@ -491,11 +539,15 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         threads1 = _thread_cpu(node_proc.pid)
         node_cpus = sorted(os.sched_getaffinity(node_proc.pid))
         wall1 = time.monotonic()
+        if receiver == 'c':   # it stops 3 s after its last result; the node's counts from a later diagnostics
+            receiver_proc.wait(timeout=120)
+            _save_counts(out, *(_counts_after(node, time.monotonic()) if target == 'node' else (-1, -1, '')))
+            read_c_results(out)
     finally:
         held.release()
         os.sched_setaffinity(0, every_cpu)
         rclpy.try_shutdown()
-        receiver.wait(timeout=120)
+        receiver_proc.wait(timeout=120)
         if setter is not None:
             setter.wait(timeout=120)
         node_proc.send_signal(signal.SIGINT)
@@ -543,18 +595,19 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     return result
 
 
-def _counts_after(node: Any, since: float, timeout: float = 10.0) -> tuple[int, int]:
-    """('samples received', input wake-ups) from the first of the node's diagnostics to arrive after ``since`` +
-    0.1 s (-1: none)."""
+def _counts_after(node: Any, since: float, timeout: float = 10.0) -> tuple[int, int, str]:
+    """('samples received', input wake-ups, 'inner loops') from the first of the node's diagnostics to arrive
+    after ``since`` + 0.1 s (-1, -1, '': none)."""
     from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
 
-    seen = [-1, -1]
+    seen: list[Any] = [-1, -1, '']
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         if time.monotonic() >= since + 0.1:
             values = diagnostic_values(msg)
-            seen[:] = [int(values.get('samples received', seen[0])), wakeups_of(values, seen[1])]
+            seen[:] = [int(values.get('samples received', seen[0])), wakeups_of(values, seen[1]),
+                       values.get('inner loops', seen[2])]
     sub = node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     deadline = time.monotonic() + timeout
     try:
@@ -562,7 +615,7 @@ def _counts_after(node: Any, since: float, timeout: float = 10.0) -> tuple[int, 
             rclpy.spin_once(node, timeout_sec=0.05)
     finally:
         node.destroy_subscription(sub)
-    return seen[0], seen[1]
+    return seen[0], seen[1], seen[2]
 
 
 def _consistency(result: dict[str, Any]) -> tuple[int, int]:
