@@ -305,6 +305,7 @@ def echo() -> int:
 
 C_ECHO_SOURCE = ROOT / 'benchmarks' / 'c_echo.c'
 C_RECEIVER_SOURCE = ROOT / 'benchmarks' / 'c_receiver.c'
+C_PUBLISHER_SOURCE = ROOT / 'benchmarks' / 'c_publisher.c'
 C_LIBS = ['rcl', 'rmw', 'rcutils', 'geometry_msgs__rosidl_typesupport_c',
           'contact_state_msgs__rosidl_typesupport_c']
 
@@ -408,7 +409,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              params_rate: float = 0.0, rss_every: float = 0.0, steady: bool = False,
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
-             compiled: bool = True, lean: bool = True, receiver: str = 'python') -> dict[str, Any]:
+             compiled: bool = True, lean: bool = True, receiver: str = 'python',
+             publisher: str = 'python') -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
 
@@ -433,9 +435,16 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     ``receiver`` 'c': the results are taken by ``benchmarks/c_receiver.c`` (rcl, no Python: a consumer as a
     C++ controller would be; the node's diagnostics are then read by this process after the run) instead of
     the Python receiver (``lean`` then only concerns the publisher).
+
+    ``publisher`` 'c': the inputs are sent by ``benchmarks/c_publisher.c`` (rcl, no Python: a driver as a C++
+    one would be; the same pre-serialized rows and pacing) instead of this process (which still sends the
+    warm-ups and reads the node's diagnostics); not with ``rss_every``.
     """
-    if receiver not in ('python', 'c'):
-        raise ValueError(f"receiver must be 'python' or 'c', not {receiver!r}")
+    for name, value in (('receiver', receiver), ('publisher', publisher)):
+        if value not in ('python', 'c'):
+            raise ValueError(f"{name} must be 'python' or 'c', not {value!r}")
+    if publisher == 'c' and rss_every:
+        raise ValueError("rss_every needs publisher='python' (it samples the node's RSS while it publishes)")
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -485,6 +494,17 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                          env=env)
     setter = None
     rss: list[float] = []
+    rows = _wrenches(2800 if steady else 1000, steady=steady)
+    templates = [serialize_message(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block')) for f in rows]
+    total = int(rate * duration)
+    driver = None
+    if publisher == 'c':   # started now, so that its discovery overlaps the warm-ups
+        driver_rows, driver_stamps = out.with_name('rows.bin'), out.with_name('sent.bin')
+        driver_rows.write_bytes(struct.pack('<I', len(templates))
+                                + b''.join(struct.pack('<I', len(t)) + t for t in templates))
+        driver = subprocess.Popen([str(build_c_program(C_PUBLISHER_SOURCE)), str(driver_rows), str(rate), str(total),
+                                   str(driver_stamps)], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                  text=True)
     rclpy.init()
     try:
         node = rclpy.create_node('node_bench')
@@ -505,16 +525,24 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
                                       env=env, stdout=subprocess.PIPE, text=True)
             time.sleep(1.0)
+        if driver is not None and driver.stdout is not None and driver.stdout.readline().strip() != 'ready':
+            raise RuntimeError(f'the C publisher did not start (exit {driver.poll()})')
         cpu0, rss0 = _proc_stats(node_proc.pid)
         threads0 = _thread_cpu(node_proc.pid)
         self0, wall0 = _self_cpu(), time.monotonic()
-        rows = _wrenches(2800 if steady else 1000, steady=steady)
-        templates = [serialize_message(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block')) for f in rows]
         sent = 0
         sent_stamps: list[int] = []
         start = time.perf_counter()
-        total = int(rate * duration)
         next_rss = time.monotonic()
+        if driver is not None and driver.stdin is not None and driver.stdout is not None:
+            driver.stdin.write('go\n')
+            driver.stdin.flush()
+            done = driver.stdout.readline().split()
+            if len(done) != 3 or done[0] != 'done':
+                raise RuntimeError(f'the C publisher stopped before it was done (exit {driver.poll()})')
+            driver_cpu, achieved_c = float(done[1]), float(done[2])
+            sent_stamps = np.fromfile(driver_stamps, dtype=np.int64).tolist()
+            sent = len(sent_stamps)
         while sent < total:
             # Catch-up pacing: publish whatever is due, then sleep 0.2 ms (no busy wait).
             due = min(total, int((time.perf_counter() - start) * rate) + 1)
@@ -534,6 +562,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             time.sleep(0.0002)
         achieved = sent / (time.perf_counter() - start)
         self1 = _self_cpu()
+        if driver is not None:   # the publisher's own figures
+            achieved, self1 = achieved_c, self0 + driver_cpu
         time.sleep(1.0)
         cpu1, rss1 = _proc_stats(node_proc.pid)
         threads1 = _thread_cpu(node_proc.pid)
@@ -547,6 +577,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         held.release()
         os.sched_setaffinity(0, every_cpu)
         rclpy.try_shutdown()
+        if driver is not None:
+            driver.communicate(timeout=30)   # its input closes: it ends
         receiver_proc.wait(timeout=120)
         if setter is not None:
             setter.wait(timeout=120)
