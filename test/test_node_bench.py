@@ -37,6 +37,18 @@ except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not meas
 else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
     out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
+    # the C neighbours: a driver and a consumer on rcl, as C++ ones would be
+    r = nb.run_case(500.0, 1.0, 'node', receiver='c', publisher='c')
+    out['c_peers'] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
+                                        'loops', 'per_wakeup', 'publisher_cpu_pct', 'receiver_cpu_s')}
+    out['c_peers']['lags'] = (r['stamps'] - r['sent_stamps']).tolist()
+    out['c_peers']['consistent'] = nb._consistency(r)   # (results equal to their input's classification, checked)
+    out['c_peers']['distinct_sets'] = len(set(r['sets']))
+    for bad in (dict(receiver='C'), dict(publisher='rust'), dict(publisher='c', rss_every=1.0)):
+        try:
+            nb.run_case(500.0, 1.0, 'node', **bad)
+        except ValueError as exc:
+            out.setdefault('refused', []).append(str(exc))
 out['interleaved'] = nb._interleaved(500.0, 1.0, 1, {'echo': {'target': 'echo'}})
 out['cpus'] = sorted(nb.os.sched_getaffinity(0))
 if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the node's request; the echo's, pinned
@@ -82,6 +94,17 @@ def test_node_benchmark_smoke():
         assert isinstance(c_echo, dict), c_echo
         assert c_echo['sent'] == c_echo['accounted'] == 500 and c_echo['drops'] == 0 and c_echo['exit'] == 0
         assert 'main' in c_echo['threads_us'] and 'input' not in c_echo['threads_us']   # one thread, C
+        # with the C publisher and receiver: every input answered, in order, with the Python neighbours' results
+        peers = out['c_peers']
+        assert peers['sent'] == peers['messages'] == peers['accounted'] == peers['node_received'] == 500
+        assert peers['drops'] == 0 and peers['per_wakeup'] >= 1.0 and peers['loops'] == out['status']
+        assert 500 <= peers['estimates'] <= 500 + out['warm_ups']   # the C receiver counts the warm-ups' too
+        assert peers['lags'] == [0] * 500   # each result carries the stamp its input was sent with
+        assert peers['consistent'] == [500, 500] and peers['distinct_sets'] > 1
+        assert 0 < peers['publisher_cpu_pct'] < 100 and peers['receiver_cpu_s'] > 0
+        assert out['refused'] == ["receiver must be 'python' or 'c', not 'C'",
+                                  "publisher must be 'python' or 'c', not 'rust'",
+                                  "rss_every needs publisher='python' (it samples the node's RSS while it publishes)"]
     interleaved = out['interleaved']   # the A/B cases' table: a row per run, then each arm's medians and threads
     assert interleaved[0] == '#### every_sample at 500 Hz (1 s a run)'
     assert interleaved[4].startswith('| echo, run 1 | 500 Hz') and interleaved[4].count('|') == 13
