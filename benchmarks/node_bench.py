@@ -13,7 +13,8 @@ each input pre-serialized, its stamp written into a row serialized once, and
 the receiver only keeps what it takes and when, and reads stamps, ``samples``
 and sets after the run.  ``run_case(..., lean=False)`` is the harness of the
 earlier figures (message objects published, results read as they arrive),
-kept for A/Bs.
+kept for A/Bs.  ``run_case(..., publisher='c', receiver='c')`` puts C
+programs on rcl in the neighbours' places (the ``peers`` case).
 
 The **echo** is the ceiling: the same wrench thread (``WrenchInput``), the
 same raw decode and encode and ``publish(bytes)``, but no classification.
@@ -31,6 +32,10 @@ Cases (``--cases``):
   CPU split by thread;
 - ``c_echo``: the floor: ``benchmarks/c_echo.c`` (the same loop in C on rcl,
   no Python; built with gcc on first use) against the Python echo;
+- ``peers``: every_sample at each rate, the node and the echo between C
+  neighbours (``benchmarks/c_publisher.c`` and ``c_receiver.c``: rcl, no
+  Python, as a C++ driver and controller would be) and between the Python
+  ones, interleaved;
 - ``wakeup``: every_sample at each rate, the node with and without
   ``realtime.cpu_wakeup_latency_us`` 0 (its PM QoS request that idle CPUs
   keep polling; also without tracking), and the echo with and without the
@@ -69,7 +74,8 @@ from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_EN
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Every case, in the order ``make bench`` runs them (``--cases``; bench.py's ``--node-cases``).
-CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'wakeup', 'compiled', 'first', 'rss')
+CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'peers', 'wakeup', 'compiled', 'first',
+         'rss')
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
@@ -851,6 +857,25 @@ def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> l
     return lines
 
 
+def section_peers(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
+    """The node and the echo beside C neighbours (benchmarks/c_publisher.c and c_receiver.c) and beside the
+    Python ones, interleaved."""
+    lines = ['### The neighbours: a C driver and consumer against the Python ones, A/B', '',
+             'The same node (and echo) between a publisher and a receiver on rcl in C, as a C++ driver and '
+             'controller would be, and between the Python publisher and receiver of the other cases.', '']
+    try:
+        build_c_program(C_PUBLISHER_SOURCE)
+        build_c_program(C_RECEIVER_SOURCE)
+    except RuntimeError as exc:
+        return lines + [f'Not run: {exc}', '']
+    c_peers = {'receiver': 'c', 'publisher': 'c'}
+    for rate in rates:
+        lines += _interleaved(rate, duration, repeats, {
+            'node, C peers': c_peers, 'node, Python peers': {},
+            'echo, C peers': {'target': 'echo', **c_peers}, 'echo, Python peers': {'target': 'echo'}})
+    return lines
+
+
 def section_wakeup(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
     """The node and the echo with and without a PM QoS request that idle CPUs keep polling, interleaved; then,
     with the request, the node pinned to a CPU of its own against unpinned."""
@@ -968,6 +993,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines += section_fastdds(duration, rates, repeats)
     if 'c_echo' in cases:
         lines += section_c_echo(duration, rates, repeats)
+    if 'peers' in cases:
+        lines += section_peers(duration, rates, repeats)
     if 'wakeup' in cases:
         lines += section_wakeup(duration, rates, repeats)
     if 'compiled' in cases:
