@@ -506,7 +506,7 @@ class ContactStateEstimatorNode(Node):
         s = snapshot.estimator.sample(six, frame)
         ok = s.status == OK
         compatible = s.compatible if ok else None
-        empty = compatible is not None and not compatible.any()
+        empty = ok and b'\x01' not in s.key   # (the set's bytes: any() costs 13 us when cold)
         self.stats.record_sample(s.status, time.perf_counter() - start, empty, s.uninformative)
         if self._tare is not None and s.status != FRAME_MISMATCH:
             self._feed_tare_one(six)

@@ -22,6 +22,7 @@ import atexit
 import ctypes
 import sys
 import threading
+import time
 from typing import Any, Callable
 import weakref
 
@@ -36,6 +37,9 @@ WAIT_NS = 100_000_000
 START_TIMEOUT = 5.0
 #: Most messages handed over in one batch (the rest wait for the next round).
 MAX_BATCH = 1024
+#: Longest time between two checks that the context is still up (s); a shut-down context also makes
+#: rcl's calls fail, and the thread then checks at once.
+CONTEXT_CHECK = 0.05
 
 #: Inputs whose thread may still run.  A daemon thread still inside rcl's wait when the interpreter
 #: finalises is ended by pthread_exit through C++ frames, and that aborts the process (SIGABRT, "terminate
@@ -129,10 +133,14 @@ class WrenchInput:
         finally:
             self._up.set()
         self._go.wait()
+        next_check = 0.0
         while not self._stop.is_set():
             try:
-                if not self._context.ok():
-                    return
+                now = time.monotonic()
+                if now >= next_check:   # the context, at most every CONTEXT_CHECK s: ok() costs 13 us when cold
+                    if not self._context.ok():
+                        return
+                    next_check = now + CONTEXT_CHECK
                 with self._sub:
                     wait_set.clear_entities()
                     wait_set.add_subscription(self._sub)

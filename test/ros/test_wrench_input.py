@@ -7,11 +7,12 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 import pytest
+import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_helpers import wrench_msg
+from ros_helpers import new_context, wrench_msg
 
-from contact_state_estimator.ros.wrench_input import WrenchInput
+from contact_state_estimator.ros.wrench_input import CONTEXT_CHECK, WAIT_NS, WrenchInput
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -75,3 +76,43 @@ def test_an_input_stopped_at_once_ends_its_thread(ros):
     wrench_input.start()
     wrench_input.stop()
     assert not wrench_input._thread.is_alive()
+
+
+@pytest.mark.parametrize('streaming', [False, True])
+def test_an_input_ends_its_thread_when_its_context_shuts_down(ros, streaming):
+    # The thread checks its context at most every CONTEXT_CHECK s (the check is costly when cold), and at
+    # once when an rcl call fails: it still ends soon after a shutdown, with or without messages arriving.
+    context, _, nodes = ros
+    own = new_context()
+    node = Node('input_shutdown_test', context=own)
+    batches: list[list[bytes]] = []
+    errors: list[BaseException] = []
+    wrench_input = WrenchInput(node, WrenchStamped, 'wrench', RELIABLE, batches.append, errors.append)
+    sender = Node('input_shutdown_sender', context=context)
+    nodes.append(sender)
+    pub = sender.create_publisher(WrenchStamped, 'wrench', RELIABLE)
+    wrench_input.start()
+    _wait_matched(pub)
+    done = threading.Event()
+
+    def stream() -> None:
+        while not done.is_set():
+            pub.publish(wrench_msg([0.0, 4.0, 0.0], [0.0, 0.0, 0.16]))
+            time.sleep(0.0005)
+    streamer = threading.Thread(target=stream, daemon=True)
+    if streaming:
+        streamer.start()
+        deadline = time.monotonic() + 10
+        while not batches and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert batches
+    try:
+        rclpy.try_shutdown(context=own)
+        wrench_input._thread.join(timeout=WAIT_NS / 1e9 + CONTEXT_CHECK + 1.0)
+        assert not wrench_input._thread.is_alive()
+    finally:
+        done.set()
+        if streaming:
+            streamer.join(timeout=5)
+        wrench_input.stop()
+        node.destroy_node()
