@@ -576,7 +576,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         node_cpus = sorted(os.sched_getaffinity(node_proc.pid))
         wall1 = time.monotonic()
         if receiver == 'c':   # it stops 3 s after its last result; the node's counts from a later diagnostics
-            receiver_proc.wait(timeout=120)
+            if receiver_proc.wait(timeout=120) != 0:
+                raise RuntimeError(f'the C receiver failed (exit {receiver_proc.returncode})')
             _save_counts(out, *(_counts_after(node, time.monotonic()) if target == 'node' else (-1, -1, '')))
             read_c_results(out)
     finally:
@@ -584,7 +585,11 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         os.sched_setaffinity(0, every_cpu)
         rclpy.try_shutdown()
         if driver is not None:
-            driver.communicate(timeout=30)   # its input closes: it ends
+            try:
+                driver.communicate(timeout=30)   # its input closes: it ends
+            except subprocess.TimeoutExpired:
+                driver.kill()
+                driver.wait()
         receiver_proc.wait(timeout=120)
         if setter is not None:
             setter.wait(timeout=120)

@@ -37,8 +37,8 @@ WAIT_NS = 100_000_000
 START_TIMEOUT = 5.0
 #: Most messages handed over in one batch (the rest wait for the next round).
 MAX_BATCH = 1024
-#: Longest time between two checks that the context is still up (s); a shut-down context also makes
-#: rcl's calls fail, and the thread then checks at once.
+#: Longest time between two checks that the context is still up (s).  After a shutdown the wait and the
+#: takes go on working, so this check is what ends the thread; an error in the loop checks at once.
 CONTEXT_CHECK = 0.05
 
 #: Inputs whose thread may still run.  A daemon thread still inside rcl's wait when the interpreter
