@@ -6,9 +6,7 @@
  * 1000) with the input's header stamp copied in.  The result's bytes come from the file argv[1]
  * (written by node_bench with the Python encoder).  SIGINT or SIGTERM ends it with exit code 0.
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
-#include <rcl/rcl.h>
-#include <rcl/error_handling.h>
-#include <rmw/qos_profiles.h>
+#include "rcl_setup.h"
 #include <rmw/serialized_message.h>
 #include <signal.h>
 #include <stdio.h>
@@ -23,8 +21,6 @@ rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__
 static volatile sig_atomic_t stop = 0;
 static void on_sig(int s) { (void)s; stop = 1; }
 
-#define CHECK(x) do { rcl_ret_t r_ = (x); if (r_ != RCL_RET_OK) { fprintf(stderr, "%s: %d %s\n", #x, (int)r_, rcl_get_error_string().str); return 1; } } while (0)
-
 int main(int argc, char **argv) {
   if (argc < 2) { fprintf(stderr, "usage: echo TEMPLATE\n"); return 2; }
   FILE *f = fopen(argv[1], "rb");
@@ -33,13 +29,9 @@ int main(int argc, char **argv) {
   if (tlen < 12) { fprintf(stderr, "template too short\n"); return 2; }
   signal(SIGINT, on_sig); signal(SIGTERM, on_sig);
   rcl_allocator_t alloc = rcl_get_default_allocator();
-  rcl_init_options_t io = rcl_get_zero_initialized_init_options();
-  CHECK(rcl_init_options_init(&io, alloc));
   rcl_context_t ctx = rcl_get_zero_initialized_context();
-  CHECK(rcl_init(0, NULL, &io, &ctx));
   rcl_node_t node = rcl_get_zero_initialized_node();
-  rcl_node_options_t no = rcl_node_get_default_options();
-  CHECK(rcl_node_init(&node, "contact_state_estimator", "", &ctx, &no));
+  if (start_node("contact_state_estimator", &ctx, &node) != 0) return 1;
   rcl_subscription_t sub = rcl_get_zero_initialized_subscription();
   rcl_subscription_options_t so = rcl_subscription_get_default_options();
   so.qos = rmw_qos_profile_sensor_data; so.qos.depth = 1000;
@@ -47,7 +39,7 @@ int main(int argc, char **argv) {
       rosidl_typesupport_c__get_message_type_support_handle__geometry_msgs__msg__WrenchStamped(), "wrench", &so));
   rcl_publisher_t pub = rcl_get_zero_initialized_publisher();
   rcl_publisher_options_t po = rcl_publisher_get_default_options();
-  po.qos = rmw_qos_profile_default; po.qos.depth = 1000; po.qos.reliability = RMW_QOS_POLICY_RELIABILITY_RELIABLE;
+  po.qos = reliable_1000();
   CHECK(rcl_publisher_init(&pub, &node,
       rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__ContactSituations(),
       "contact_situations", &po));

@@ -11,9 +11,7 @@
  * on a line "go"; when all are sent it writes the send times (int64 ns each) to argv[4] and prints
  * "done CPU_SECONDS ACHIEVED_RATE" (its own CPU while sending); it ends when its input closes.
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
-#include <rcl/rcl.h>
-#include <rcl/error_handling.h>
-#include <rmw/qos_profiles.h>
+#include "rcl_setup.h"
 #include <rmw/serialized_message.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -24,8 +22,6 @@
 
 extern const rosidl_message_type_support_t *
 rosidl_typesupport_c__get_message_type_support_handle__geometry_msgs__msg__WrenchStamped(void);
-
-#define CHECK(x) do { rcl_ret_t r_ = (x); if (r_ != RCL_RET_OK) { fprintf(stderr, "%s: %d %s\n", #x, (int)r_, rcl_get_error_string().str); return 1; } } while (0)
 
 static double seconds(clockid_t clock) {
   struct timespec t; clock_gettime(clock, &t);
@@ -57,16 +53,12 @@ int main(int argc, char **argv) {
   }
   fclose(f);
   int64_t *stamps = malloc(sizeof *stamps * (size_t)(total > 0 ? total : 1));
-  rcl_init_options_t io = rcl_get_zero_initialized_init_options();
-  CHECK(rcl_init_options_init(&io, alloc));
   rcl_context_t ctx = rcl_get_zero_initialized_context();
-  CHECK(rcl_init(0, NULL, &io, &ctx));
   rcl_node_t node = rcl_get_zero_initialized_node();
-  rcl_node_options_t no = rcl_node_get_default_options();
-  CHECK(rcl_node_init(&node, "node_bench_driver", "", &ctx, &no));
+  if (start_node("node_bench_driver", &ctx, &node) != 0) return 1;
   rcl_publisher_t pub = rcl_get_zero_initialized_publisher();
   rcl_publisher_options_t po = rcl_publisher_get_default_options();
-  po.qos = rmw_qos_profile_default; po.qos.depth = 1000; po.qos.reliability = RMW_QOS_POLICY_RELIABILITY_RELIABLE;
+  po.qos = reliable_1000();
   CHECK(rcl_publisher_init(&pub, &node,
       rosidl_typesupport_c__get_message_type_support_handle__geometry_msgs__msg__WrenchStamped(), "wrench", &po));
   size_t matched = 0;

@@ -11,9 +11,7 @@
  *   argv[1].estimates  the number of estimates taken;
  *   argv[1].cpu        its own CPU seconds (user + system) until it stopped receiving.
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
-#include <rcl/rcl.h>
-#include <rcl/error_handling.h>
-#include <rmw/qos_profiles.h>
+#include "rcl_setup.h"
 #include <rmw/serialized_message.h>
 #include <signal.h>
 #include <stdint.h>
@@ -30,8 +28,6 @@ rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__
 
 static volatile sig_atomic_t stop = 0;
 static void on_sig(int s) { (void)s; stop = 1; }
-
-#define CHECK(x) do { rcl_ret_t r_ = (x); if (r_ != RCL_RET_OK) { fprintf(stderr, "%s: %d %s\n", #x, (int)r_, rcl_get_error_string().str); return 1; } } while (0)
 
 static int64_t now_ns(clockid_t clock) {
   struct timespec t; clock_gettime(clock, &t);
@@ -70,15 +66,11 @@ int main(int argc, char **argv) {
   const int estimates = strcmp(argv[3], "1") == 0;
   signal(SIGINT, on_sig); signal(SIGTERM, on_sig);
   rcl_allocator_t alloc = rcl_get_default_allocator();
-  rcl_init_options_t io = rcl_get_zero_initialized_init_options();
-  CHECK(rcl_init_options_init(&io, alloc));
   rcl_context_t ctx = rcl_get_zero_initialized_context();
-  CHECK(rcl_init(0, NULL, &io, &ctx));
   rcl_node_t node = rcl_get_zero_initialized_node();
-  rcl_node_options_t no = rcl_node_get_default_options();
-  CHECK(rcl_node_init(&node, "node_bench_receiver", "", &ctx, &no));
+  if (start_node("node_bench_receiver", &ctx, &node) != 0) return 1;
   rcl_subscription_options_t so = rcl_subscription_get_default_options();
-  so.qos = rmw_qos_profile_default; so.qos.depth = 1000; so.qos.reliability = RMW_QOS_POLICY_RELIABILITY_RELIABLE;
+  so.qos = reliable_1000();
   rcl_subscription_t results = rcl_get_zero_initialized_subscription();
   CHECK(rcl_subscription_init(&results, &node,
       rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__ContactSituations(),

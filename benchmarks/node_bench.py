@@ -323,8 +323,8 @@ def _ros_prefixes() -> list[Path]:
 
 
 def build_c_program(source: Path, out_dir: Path | None = None) -> Path:
-    """Compile one of the benchmark's C programs on rcl (once per source change) with gcc; the executable.
-    Raises RuntimeError if it cannot.
+    """Compile one of the benchmark's C programs on rcl (again when it or a header beside it changes) with gcc;
+    the executable. Raises RuntimeError if it cannot.
 
     Each ROS package keeps its headers in ``include/<package>/``; the wheels' libraries need the
     directories of ``LD_LIBRARY_PATH`` (set when rclpy is imported) to link, and some of them refer to
@@ -336,7 +336,8 @@ def build_c_program(source: Path, out_dir: Path | None = None) -> Path:
 
     out_dir = out_dir or Path(sys.prefix) / 'build' / source.stem
     exe = out_dir / source.stem
-    if exe.exists() and exe.stat().st_mtime >= source.stat().st_mtime:
+    inputs = [source, *source.parent.glob('*.h')]   # its own source and the headers beside it (rcl_setup.h)
+    if exe.exists() and exe.stat().st_mtime >= max(path.stat().st_mtime for path in inputs):
         return exe
     out_dir.mkdir(parents=True, exist_ok=True)
     includes = [f'-I{d}' for p in _ros_prefixes() if (p / 'include').is_dir()
