@@ -56,10 +56,7 @@ int main(int argc, char **argv) {
     rcl_ret_t w = rcl_wait(&ws, RCL_MS_TO_NS(100));
     if (w == RCL_RET_TIMEOUT) continue;
     if (w != RCL_RET_OK) break;
-    for (;;) {
-      rcl_ret_t t = rcl_take_serialized_message(&sub, &in, NULL, NULL);
-      if (t == RCL_RET_SUBSCRIPTION_TAKE_FAILED) break;
-      if (t != RCL_RET_OK) { rcl_reset_error(); break; }
+    while (take_serialized(&sub, &in)) {
       memcpy(out.buffer + 4, in.buffer + 4, 8);   /* header.stamp: sec, nanosec */
       if (rcl_publish_serialized_message(&pub, &out, NULL) != RCL_RET_OK) rcl_reset_error();
     }

@@ -99,19 +99,11 @@ int main(int argc, char **argv) {
     if (w != RCL_RET_OK) break;
     const int64_t arrival = now_ns(CLOCK_REALTIME);
     int got = 0;
-    for (;;) {
-      rcl_ret_t t = rcl_take_serialized_message(&results, &in, NULL, NULL);
-      if (t == RCL_RET_SUBSCRIPTION_TAKE_FAILED) break;
-      if (t != RCL_RET_OK) { rcl_reset_error(); break; }
+    while (take_serialized(&results, &in)) {
       if (keep(arrival, in.buffer, (uint32_t)in.buffer_length) != 0) { fprintf(stderr, "out of memory\n"); return 1; }
       ++taken; got = 1;
     }
-    while (estimates) {
-      rcl_ret_t t = rcl_take_serialized_message(&estimate, &in, NULL, NULL);
-      if (t == RCL_RET_SUBSCRIPTION_TAKE_FAILED) break;
-      if (t != RCL_RET_OK) { rcl_reset_error(); break; }
-      ++estimated;
-    }
+    while (estimates && take_serialized(&estimate, &in)) ++estimated;
     if (got) last = now_ns(CLOCK_MONOTONIC);
   }
   struct rusage use; getrusage(RUSAGE_SELF, &use);

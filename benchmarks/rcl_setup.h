@@ -1,5 +1,5 @@
 /* What the node benchmark's C programs (c_echo.c, c_publisher.c, c_receiver.c) share: the error
- * check, and starting a context and a node on rcl.  node_bench.build_c_program() rebuilds a program
+ * check, starting a context and a node on rcl, the drain loop's take, and the result topics' QoS.  node_bench.build_c_program() rebuilds a program
  * when this header changes. */
 #ifndef NODE_BENCH_RCL_SETUP_H
 #define NODE_BENCH_RCL_SETUP_H
@@ -20,6 +20,15 @@ static inline int start_node(const char *name, rcl_context_t *ctx, rcl_node_t *n
   CHECK(rcl_init_options_fini(&io));
   rcl_node_options_t no = rcl_node_get_default_options();
   CHECK(rcl_node_init(node, name, "", ctx, &no));
+  return 0;
+}
+
+/* Take the next queued message of ``sub`` serialized into ``in``: 1, or 0 when none is left (or the take
+ * failed, its error cleared): the drain loop of each wake-up. */
+static inline int take_serialized(const rcl_subscription_t *sub, rmw_serialized_message_t *in) {
+  rcl_ret_t t = rcl_take_serialized_message(sub, in, NULL, NULL);
+  if (t == RCL_RET_OK) return 1;
+  if (t != RCL_RET_SUBSCRIPTION_TAKE_FAILED) rcl_reset_error();
   return 0;
 }
 
