@@ -691,6 +691,7 @@ def first_sample() -> list[str]:
 
     data = serialize_message(wrench_msg([0.3, 4.0, 0.0], [0.0, 0.0, 0.16], 'block'))
     firsts, idles = [], []
+    parts: list[tuple[str, float, float]] = []
     inherited = os.environ.get(compiled_loops.ENV)
     try:
         for wakeup_us, compiled in ((NO_REQUEST, True), (0, True), (0, False)):
@@ -707,6 +708,7 @@ def first_sample() -> list[str]:
                 if wakeup_us >= 0:
                     label = f'{wakeup_us} us' if node.cpu_latency.held else f'{wakeup_us} us (not held: no access)'
                 node._to_situations = node._to_estimate = True   # the whole path, as if both topics had subscribers
+                node._ask_listeners = lambda now: None   # and kept so: the input thread's idle wake-ups ask DDS
                 t = time.perf_counter()
                 node._one(data)
                 after_start = time.perf_counter() - t
@@ -719,6 +721,8 @@ def first_sample() -> list[str]:
                 steady = time.perf_counter() - t
                 if trial == 0 and compiled:
                     idles.append((label, _after_idle(node)))
+                    if wakeup_us == NO_REQUEST:
+                        parts = _parts_after_idle(node)
                 node.destroy_node()
                 rclpy.try_shutdown(context=context)
                 out.append((after_start, after_set, steady))
@@ -742,7 +746,74 @@ def first_sample() -> list[str]:
             f'| idle before the sample | single-sample path, request {plain} | pure-Python loop | '
             f'single-sample path, request {held} | pure-Python loop |', '|---|---|---|---|---|',
             *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs | {path2:.0f} µs | {loop2:.1f} µs |'
-              for (gap, path, loop), (_, path2, loop2) in zip(plain_gaps, held_gaps)]]
+              for (gap, path, loop), (_, path2, loop2) in zip(plain_gaps, held_gaps)], '',
+            'The same path part by part (no request, inner loops compiled where numba is installed; each part '
+            'timed by wrapping it, which adds about a microsecond a part), back to back and after 1 ms of sleep '
+            f'with a pass over {EVICT_BYTES >> 20} MiB between samples, which evicts the caches as the other '
+            'processes do between two samples at 1 kHz (medians of '
+            f'{PART_ROUNDS - 5}):', '',
+            '| part | back to back | after 1 ms and the evicting pass |', '|---|---|---|',
+            *[f'| {part} | {warm:.1f} µs | {cold:.1f} µs |' for part, warm, cold in parts]]
+
+
+#: The part-by-part timing of the single-sample path (:func:`_parts_after_idle`): rounds (the first 5 left
+#: out), and the bytes touched between two samples to evict the caches.
+PART_ROUNDS = 65
+EVICT_BYTES = 8 << 20
+
+
+def _parts_after_idle(node: Any) -> list[tuple[str, float, float]]:
+    """(part, median µs back to back, median µs after 1 ms of sleep and a cache-evicting pass) for each part of
+    the node's single-sample path, timed by wrapping it, then the whole path and what is left outside the parts."""
+    from contact_state_estimator.io.cdr import encode_wrench
+    import contact_state_estimator.ros.node as node_module
+
+    snapshot = node._snapshot
+    owners = {'decoding': (node_module, 'decode_wrench'), 'classification': (snapshot.estimator, 'sample'),
+              'statistics': (node.stats, 'record_sample'), 'encoding the result': (snapshot.encoder, 'encode_flags'),
+              'publishing the result': (node, '_send_situations'),
+              'tracker and fusion': (snapshot.fusion, 'update_one'),
+              'encoding the estimate': (snapshot.estimates, 'encode_prefix'),
+              'publishing the estimate': (node, '_send_estimate')}
+    spent: dict[str, float] = {}
+
+    def timed(part: str, function: Any) -> Any:
+        def run(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[part] = spent.get(part, 0.0) + time.perf_counter() - start
+        return run
+    saved = {part: (owner, name, owner.__dict__.get(name)) for part, (owner, name) in owners.items()}
+    evict = np.zeros(EVICT_BYTES, dtype=np.uint8)
+    figures: dict[str, list[list[float]]] = {part: [[], []] for part in (*owners, 'the rest of the path', 'whole path')}
+    try:
+        for part, (owner, name) in owners.items():
+            setattr(owner, name, timed(part, getattr(owner, name)))
+        for k in range(PART_ROUNDS):
+            for cold in (False, True):
+                data = encode_wrench(20 + k, int(cold), 'block', [0.3, 4.0, 0.0, 0.0, 0.0, 0.16])
+                if cold:
+                    evict[::64] += 1
+                    time.sleep(0.001)
+                spent.clear()
+                start = time.perf_counter()
+                node._one(data)
+                whole = time.perf_counter() - start
+                if k >= 5:
+                    for part in owners:
+                        figures[part][cold].append(spent.get(part, 0.0))
+                    figures['the rest of the path'][cold].append(whole - sum(spent.values()))
+                    figures['whole path'][cold].append(whole)
+    finally:
+        for owner, name, before in saved.values():
+            if before is None:
+                delattr(owner, name)
+            else:
+                setattr(owner, name, before)
+    return [(part, float(np.median(warm)) * 1e6, float(np.median(cold)) * 1e6)
+            for part, (warm, cold) in figures.items()]
 
 
 def _after_idle(node: Any) -> list[tuple[float, float, float]]:

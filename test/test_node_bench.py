@@ -114,6 +114,12 @@ def test_node_benchmark_smoke():
     assert f'\n| none | {out["status"]} |' in first and '\n| 0 us' in first   # without and with the request
     assert '| numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off) |' in first
     assert '| 50 ms |' in first
+    # the path part by part: every part ran (both topics as if subscribed for the whole section), then the rest
+    table = out['first'][out['first'].index('| part | back to back | after 1 ms and the evicting pass |') + 2:]
+    parts = {row.split(' | ')[0][2:]: [float(v.split()[0]) for v in row.split(' | ')[1:]] for row in table}
+    for part in ('decoding', 'classification', 'statistics', 'encoding the result', 'publishing the result',
+                 'tracker and fusion', 'encoding the estimate', 'publishing the estimate', 'whole path'):
+        assert parts[part][0] > 0 and parts[part][1] > 0, (part, parts)
     if 'wakeup' in out:   # the node with its CPU wake-up request, the echo under it pinned: every input answered
         node, pinned = out['wakeup']['node'], out['wakeup']['echo pinned']
         assert node['sent'] == node['accounted'] == pinned['sent'] == pinned['accounted'] == 500
