@@ -9,7 +9,7 @@
   10 ms, instead of 0, before it treats a sample it sent as one a reader may ask for again
   (nackSupressionDuration).  With 0, each sample sent to a reliable reader wakes Fast DDS's event
   thread once more, to make that bookkeeping change: at 1 kHz with both outputs subscribed that
-  is about 4 wake-ups, and 30-40 us of CPU, per input (measured, README "Performance").  With
+  is about 4 wake-ups, and 30-40 us of CPU, per input (measured: docs/performance.md).  With
   10 ms the event thread wakes at most every 10 ms per reader.
 
   What it does not change: reliability, history, durability and depth (the node's QoS still
