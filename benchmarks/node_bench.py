@@ -748,7 +748,7 @@ def first_sample() -> list[str]:
             *[f'| {gap * 1e3:g} ms | {path:.0f} µs | {loop:.1f} µs | {path2:.0f} µs | {loop2:.1f} µs |'
               for (gap, path, loop), (_, path2, loop2) in zip(plain_gaps, held_gaps)], '',
             'The same path part by part (no request, inner loops compiled where numba is installed; each part '
-            'timed by wrapping it, which adds about a microsecond a part), back to back and after 1 ms of sleep '
+            'timed by wrapping it, which adds the wrapper\'s own cost to each), back to back and after 1 ms of sleep '
             f'with a pass over {EVICT_BYTES >> 20} MiB between samples, which evicts the caches as the other '
             'processes do between two samples at 1 kHz (medians of '
             f'{PART_ROUNDS - 5}):', '',
