@@ -751,14 +751,15 @@ def first_sample() -> list[str]:
             'timed by wrapping it, which adds the wrapper\'s own cost to each), back to back and after 1 ms of sleep '
             f'with a pass over {EVICT_BYTES >> 20} MiB between samples, which evicts the caches as the other '
             'processes do between two samples at 1 kHz (medians of '
-            f'{PART_ROUNDS - 5}):', '',
+            f'{PART_ROUNDS - PART_WARM_UPS}):', '',
             '| part | back to back | after 1 ms and the evicting pass |', '|---|---|---|',
             *[f'| {part} | {warm:.1f} µs | {cold:.1f} µs |' for part, warm, cold in parts]]
 
 
-#: The part-by-part timing of the single-sample path (:func:`_parts_after_idle`): rounds (the first 5 left
-#: out), and the bytes touched between two samples to evict the caches.
+#: The part-by-part timing of the single-sample path (:func:`_parts_after_idle`): rounds, the first of them
+#: left out of the figures, and the bytes touched between two samples to evict the caches.
 PART_ROUNDS = 65
+PART_WARM_UPS = 5
 EVICT_BYTES = 8 << 20
 
 
@@ -785,7 +786,7 @@ def _parts_after_idle(node: Any) -> list[tuple[str, float, float]]:
             finally:
                 spent[part] = spent.get(part, 0.0) + time.perf_counter() - start
         return run
-    saved = {part: (owner, name, owner.__dict__.get(name)) for part, (owner, name) in owners.items()}
+    saved = [(owner, name, owner.__dict__.get(name)) for owner, name in owners.values()]   # to put back after
     evict = np.zeros(EVICT_BYTES, dtype=np.uint8)
     figures: dict[str, list[list[float]]] = {part: [[], []] for part in (*owners, 'the rest of the path', 'whole path')}
     try:
@@ -801,13 +802,13 @@ def _parts_after_idle(node: Any) -> list[tuple[str, float, float]]:
                 start = time.perf_counter()
                 node._one(data)
                 whole = time.perf_counter() - start
-                if k >= 5:
+                if k >= PART_WARM_UPS:
                     for part in owners:
                         figures[part][cold].append(spent.get(part, 0.0))
                     figures['the rest of the path'][cold].append(whole - sum(spent.values()))
                     figures['whole path'][cold].append(whole)
     finally:
-        for owner, name, before in saved.values():
+        for owner, name, before in saved:
             if before is None:
                 delattr(owner, name)
             else:
