@@ -31,7 +31,9 @@ Cases (``--cases``):
   profile (``config/fastdds/profiles.xml``), interleaved, with the node's
   CPU split by thread;
 - ``c_echo``: the floor: ``benchmarks/c_echo.c`` (the same loop in C on rcl,
-  no Python; built with gcc on first use) against the Python echo;
+  no Python; built with gcc on first use) against the Python echo, each
+  with one output and with the node's two (a pre-serialized estimate
+  beside each result), and the node;
 - ``peers``: every_sample at each rate, the node and the echo between C
   neighbours (``benchmarks/c_publisher.c`` and ``c_receiver.c``: rcl, no
   Python, as a C++ driver and controller would be) and between the Python
@@ -275,8 +277,22 @@ def read_c_results(out: Path) -> int:
     return len(rows)
 
 
-def echo() -> int:
-    """The ceiling: the node's input thread, decode, encode and publish, without classification."""
+def estimate_template() -> bytes:
+    """A pre-serialized ContactEstimate the size of the corner task's (19 situations), stamp 0: what the
+    echoes publish on contact_estimate beside each result with ``estimates`` (stamp written in)."""
+    from contact_state_estimator.io.cdr import EstimateEncoder
+
+    names = [f'situation_{k}' for k in range(19)]
+    prefix = EstimateEncoder('echo', names).encode_prefix(0, 0, 'block', 0, 1.0, [1.0] + [0.0] * 18, 0.0, [0],
+                                                          True, '')
+    return EstimateEncoder.finish(prefix, 1)
+
+
+def echo(estimates: bool = False) -> int:
+    """The ceiling: the node's input thread, decode, encode and publish, without classification.
+
+    ``estimates``: also publish a pre-serialized estimate (``estimate_template``, the input's stamp
+    written in) on contact_estimate after each result: the node's two outputs with none of its work."""
     from geometry_msgs.msg import WrenchStamped
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -284,17 +300,21 @@ def echo() -> int:
     from contact_state_estimator.io.cdr import SituationsEncoder, decode_wrench, with_samples
     from contact_state_estimator.ros.node import OUTPUT_QOS, sensor_qos
     from contact_state_estimator.ros.wrench_input import WrenchInput
-    from contact_state_msgs.msg import ContactSituations
+    from contact_state_msgs.msg import ContactEstimate, ContactSituations
 
     rclpy.init()
     node = rclpy.create_node('contact_state_estimator')
     pub = node.create_publisher(ContactSituations, 'contact_situations', OUTPUT_QOS)
     encoder = SituationsEncoder('echo', ['free'])
+    estimate_pub = node.create_publisher(ContactEstimate, 'contact_estimate', OUTPUT_QOS) if estimates else None
+    template = estimate_template()
 
     def on_batch(raw: list[bytes]) -> None:
         for data in raw:
             sec, nanosec, frame, six = decode_wrench(data)
             pub.publish(encoder.encode_prefix(sec, nanosec, frame, [0], [0], False, six[:3]) + with_samples(1))
+            if estimate_pub is not None:
+                estimate_pub.publish(template[:4] + data[4:12] + template[12:])
 
     wrench_input = WrenchInput(node, WrenchStamped, 'wrench', sensor_qos(1000), on_batch, print)
     wrench_input.start()
@@ -365,14 +385,19 @@ def build_c_echo(out_dir: Path | None = None) -> Path:
     return build_c_program(C_ECHO_SOURCE, out_dir)
 
 
-def c_echo_command(work: Path) -> list[str]:
-    """The C echo's command line, with its result template (one encoded result) written into ``work``."""
+def c_echo_command(work: Path, estimates: bool = False) -> list[str]:
+    """The C echo's command line, with its result template (one encoded result) written into ``work``;
+    ``estimates``: with an estimate template too (``estimate_template``), which it publishes after each result."""
     from contact_state_estimator.io.cdr import SituationsEncoder, with_samples
 
     template = work / 'c_echo_result.bin'
     encoder = SituationsEncoder('echo', ['free'])
     template.write_bytes(encoder.encode_prefix(0, 0, 'block', [0], [0], False, [0.0, 0.0, 0.0]) + with_samples(1))
-    return [str(build_c_echo()), str(template)]
+    if not estimates:
+        return [str(build_c_echo()), str(template)]
+    second = work / 'c_echo_estimate.bin'
+    second.write_bytes(estimate_template())
+    return [str(build_c_echo()), str(template), str(second)]
 
 
 def set_params(duration: float, rate: float) -> int:
@@ -417,9 +442,11 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
              compiled: bool = True, lean: bool = True, receiver: str = 'python',
-             publisher: str = 'python') -> dict[str, Any]:
+             publisher: str = 'python', echo_estimates: bool = False) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
-    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).
+    ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).  The echoes
+    publish one result per input; with ``echo_estimates`` also a pre-serialized estimate on contact_estimate
+    (the node's two outputs; the receiver then takes both).
 
     ``fastdds`` is the Fast DDS profile of the node's (or echo's) process alone: 'default' is the
     console script's own choice (the shipped profile, unless the environment chooses; the echo is
@@ -469,9 +496,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                    '-p', f'tracking.enabled:={str(tracking).lower()}',
                    '-p', f'{LATENCY_PARAMETER}:={wakeup_us}', '--log-level', 'warn']
     elif target == 'c_echo':
-        command = c_echo_command(Path(tempfile.mkdtemp()))
+        command = c_echo_command(Path(tempfile.mkdtemp()), echo_estimates)
     else:
-        command = [sys.executable, __file__, '--echo']
+        command = [sys.executable, __file__, '--echo'] + (['--estimates'] if echo_estimates else [])
     node_env = dict(env)
     node_env[compiled_loops.ENV] = 'on' if compiled else 'off'
     if fastdds == 'off':
@@ -491,7 +518,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     node_proc = subprocess.Popen(command, env=node_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                  preexec_fn=(lambda: os.sched_setaffinity(0, alone)) if alone != every_cpu else None)
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
-    estimates = estimates and target == 'node' and tracking
+    estimates = estimates and tracking if target == 'node' else echo_estimates
     if receiver == 'c':
         receiver_proc = subprocess.Popen([str(build_c_program(C_RECEIVER_SOURCE)), str(out), '3.0',
                                           '1' if estimates else '0'], env=env)
@@ -922,16 +949,23 @@ def section_fastdds(duration: float, rates: tuple[float, ...], repeats: int) -> 
 
 
 def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> list[str]:
-    """The floor: the C echo (benchmarks/c_echo.c) against the Python echo, interleaved, with threads."""
-    lines = ['### The floor: a C echo on rcl against the Python echo', '',
+    """The floor: the C echo (benchmarks/c_echo.c) against the Python echo, each with one output and with the
+    node's two, and the node itself, interleaved, with threads."""
+    lines = ['### The floor: a C echo on rcl against the Python echo, with one output and with two', '',
              'Both wait, take serialized and publish one pre-serialized result per input; the C one has no '
-             'Python at all. Both run under the Fast DDS profile the node would choose.', '']
+             'Python at all. "Two outputs": each also publishes a pre-serialized estimate the size of the '
+             "corner task's on contact_estimate, which the receiver takes too: the node's I/O (tracking on, "
+             'both topics listened to) with none of its work. Both run under the Fast DDS profile the node '
+             'would choose; the node runs by default.', '']
     try:
         build_c_echo()
     except RuntimeError as exc:
         return lines + [f'Not run: {exc}', '']
+    arms = {'c_echo': {'target': 'c_echo'}, 'echo': {'target': 'echo'},
+            'c_echo, two outputs': {'target': 'c_echo', 'echo_estimates': True},
+            'echo, two outputs': {'target': 'echo', 'echo_estimates': True}, 'node': {'target': 'node'}}
     for rate in rates:
-        lines += _interleaved(rate, duration, repeats, {'c_echo': {'target': 'c_echo'}, 'echo': {'target': 'echo'}})
+        lines += _interleaved(rate, duration, repeats, arms)
     return lines
 
 
@@ -1097,7 +1131,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
     parser.add_argument('--cases', nargs='+', default=list(CASES), choices=CASES)
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
-    parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver
+    parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, echo
     parser.add_argument('--online', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, not lean
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
@@ -1105,7 +1139,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.receive:
         return receive(args.receive, idle=3.0, estimates=args.estimates, lean=not args.online)
     if args.echo:
-        return echo()
+        return echo(args.estimates)
     if args.set_params:
         return set_params(*args.set_params)
     print('\n'.join(section_node(args.duration, tuple(args.rates), args.repeats, tuple(args.cases), args.long)))

@@ -23,6 +23,7 @@ out = {}
 for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
                       ('lean', dict(target='node', estimates=False)),
                       ('echo', dict(target='echo')),
+                      ('echo two', dict(target='echo', echo_estimates=True)),
                       ('profile', dict(target='node', fastdds='off')),
                       ('numpy', dict(target='node', compiled=False)),
                       ('old harness', dict(target='node', lean=False))):
@@ -36,7 +37,9 @@ except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not meas
     out['c_echo'] = str(exc)
 else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
-    out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us')}
+    out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us', 'estimates')}
+    r = nb.run_case(500.0, 1.0, 'c_echo', echo_estimates=True)   # the node's two outputs
+    out['c_echo two'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'estimates')}
     # the C neighbours: a driver and a consumer on rcl, as C++ ones would be
     r = nb.run_case(500.0, 1.0, 'node', receiver='c', publisher='c')
     out['c_peers'] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
@@ -71,7 +74,8 @@ def test_node_benchmark_smoke():
     out = json.loads(done.stdout.strip().splitlines()[-1])
     node, lean, echo, profile, numpy = out['node'], out['lean'], out['echo'], out['profile'], out['numpy']
     old = out['old harness']   # the harness of the earlier figures (message objects, results read on arrival)
-    for r in (node, lean, echo, profile, numpy, old):   # 500 inputs fit in the queues: every one is accounted for
+    two = out['echo two']   # the echo with the node's two outputs: a result and an estimate per input
+    for r in (node, lean, echo, two, profile, numpy, old):   # 500 inputs fit in the queues: all accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
     # on_change: few results, each standing for its run; the estimates come with them (and with
@@ -80,6 +84,7 @@ def test_node_benchmark_smoke():
     assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
+    assert echo['estimates'] == 0 and 500 <= two['estimates'] <= 500 + out['warm_ups']   # (and the warm-ups')
     for r in (node, lean, profile, numpy, old):   # the node's samples per input wake-up, from its diagnostics
         assert r['per_wakeup'] >= 1.0, r['per_wakeup']
     assert echo['per_wakeup'] != echo['per_wakeup']   # nan: the echo does not say
@@ -94,6 +99,10 @@ def test_node_benchmark_smoke():
         assert isinstance(c_echo, dict), c_echo
         assert c_echo['sent'] == c_echo['accounted'] == 500 and c_echo['drops'] == 0 and c_echo['exit'] == 0
         assert 'main' in c_echo['threads_us'] and 'input' not in c_echo['threads_us']   # one thread, C
+        c_two = out['c_echo two']
+        assert c_echo['estimates'] == 0 and c_two['exit'] == 0
+        assert c_two['sent'] == c_two['accounted'] == 500 and c_two['drops'] == 0
+        assert 500 <= c_two['estimates'] <= 500 + out['warm_ups']
         # with the C publisher and receiver: every input answered, in order, with the Python neighbours' results
         peers = out['c_peers']
         assert peers['sent'] == peers['messages'] == peers['accounted'] == peers['node_received'] == 500
