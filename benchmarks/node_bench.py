@@ -278,13 +278,15 @@ def read_c_results(out: Path) -> int:
 
 
 def estimate_template() -> bytes:
-    """A pre-serialized ContactEstimate the size of the corner task's (19 situations), stamp 0: what the
-    echoes publish on contact_estimate beside each result with ``estimates`` (stamp written in)."""
+    """A pre-serialized ContactEstimate of the corner task (its situations, the first one estimated), stamp 0:
+    what the echoes publish on contact_estimate beside each result with ``estimates`` (stamp written in)."""
+    from contact_state_estimator import load_task
     from contact_state_estimator.io.cdr import EstimateEncoder
 
-    names = [f'situation_{k}' for k in range(19)]
-    prefix = EstimateEncoder('echo', names).encode_prefix(0, 0, 'block', 0, 1.0, [1.0] + [0.0] * 18, 0.0, [0],
-                                                          True, '')
+    task = load_task(TASK)
+    names = [s.name for s in task.situations]
+    posterior = [1.0] + [0.0] * (len(names) - 1)
+    prefix = EstimateEncoder(task.name, names).encode_prefix(0, 0, 'block', 0, 1.0, posterior, 0.0, [0], True, '')
     return EstimateEncoder.finish(prefix, 1)
 
 

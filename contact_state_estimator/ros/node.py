@@ -64,6 +64,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
+from . import blas_threads
 from .cpu_latency import PARAMETER as LATENCY
 from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
@@ -785,6 +786,7 @@ class ContactStateEstimatorNode(Node):
                        else '0'))
         values.append(('cpu wake-up latency', self._latency.describe()))
         values.append(('inner loops', compiled.status()))
+        values.append(('blas threads', blas_threads.status()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
                        f'{fusion.configuration.solved} pose cells solved'))
         status = DiagnosticStatus(
@@ -891,6 +893,7 @@ def main(args: list[str] | None = None) -> int:
     sys.stderr.write(captured.text())
     try:
         compiled.loops()   # numba's import and the compiled loops, before the collection below
+        blas_threads.limit_to_one_thread()   # BLAS's spinning threads would take the stream's CPU (the module)
         gc.collect()       # the start-up garbage, while no thread of the node runs
         node = ContactStateEstimatorNode()
     except KeyboardInterrupt:   # stopped while starting: a clean exit all the same (the input thread, if

@@ -13,6 +13,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import Probe, interrupt, new_context, wrench_msg
 
+from contact_state_estimator.ros.blas_threads import ENV_VARIABLES as BLAS_ENV
+
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = Path(sys.executable).parent / 'contact_state_estimator'
 pytestmark = pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed in this Python')
@@ -25,8 +27,9 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
         f'    task_file: {ROOT / "config" / "tasks" / "block_in_corner.yaml"}\n'
         '    epsilon:\n      fx: 0.0625\n      fy: 0.0625\n      tau: 0.0007\n'
         "    frame_id: ''\n")
+    env = {k: v for k, v in os.environ.items() if k not in BLAS_ENV}   # (a user's own BLAS setting is kept)
     proc = subprocess.Popen([str(SCRIPT), '--ros-args', '--params-file', str(params)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     try:
@@ -41,6 +44,10 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
         assert results, 'no result from the node process'
         assert results[0].task == 'block_in_corner' and results[0].header.stamp.sec == 5
         assert 'v2_on_floor' in results[0].compatible
+        # the console script runs numpy's BLAS on one thread (ros/blas_threads.py), and says so
+        assert probe.spin_until(lambda: bool(probe.diagnostics), 5.0), 'no diagnostics from the node process'
+        values = {kv.key: kv.value for kv in probe.diagnostics[-1].status[0].values}
+        assert values['blas threads'].startswith('one thread (openblas'), values['blas threads']
     finally:
         executor.shutdown()
         rclpy.try_shutdown(context=context)
