@@ -291,7 +291,8 @@ def estimate_template() -> bytes:
 
 
 def echo(estimates: bool = False) -> int:
-    """The ceiling: the node's input thread, decode, encode and publish, without classification.
+    """The ceiling: the node's input thread, decode, encode and publish (raw, as the node does since
+    2026-12-17; ``Publisher.publish`` before), without classification.
 
     ``estimates``: also publish a pre-serialized estimate (``estimate_template``, the input's stamp
     written in) on contact_estimate after each result: the node's two outputs with none of its work."""
@@ -308,17 +309,21 @@ def echo(estimates: bool = False) -> int:
     node = rclpy.create_node('contact_state_estimator')
     pub = node.create_publisher(ContactSituations, 'contact_situations', OUTPUT_QOS)
     encoder = SituationsEncoder('echo', ['free'])
+    # as the node publishes: raw bytes on the publishers' rcl handles, which the input thread holds in use
+    results = pub.handle
     estimate_pub = node.create_publisher(ContactEstimate, 'contact_estimate', OUTPUT_QOS) if estimates else None
-    template = estimate_template()
+    estimated = estimate_pub.handle if estimate_pub is not None else None
+    template = estimate_template() if estimates else b''
 
     def on_batch(raw: list[bytes]) -> None:
         for data in raw:
             sec, nanosec, frame, six = decode_wrench(data)
-            pub.publish(encoder.encode_prefix(sec, nanosec, frame, [0], [0], False, six[:3]) + with_samples(1))
-            if estimate_pub is not None:
-                estimate_pub.publish(template[:4] + data[4:12] + template[12:])
+            results.publish_raw(encoder.encode_prefix(sec, nanosec, frame, [0], [0], False, six[:3]) + with_samples(1))
+            if estimated is not None:
+                estimated.publish_raw(template[:4] + data[4:12] + template[12:])
 
-    wrench_input = WrenchInput(node, WrenchStamped, 'wrench', sensor_qos(1000), on_batch, print)
+    wrench_input = WrenchInput(node, WrenchStamped, 'wrench', sensor_qos(1000), on_batch, print,
+                               hold=[h for h in (results, estimated) if h is not None])
     wrench_input.start()
     try:
         rclpy.spin(node)

@@ -251,9 +251,13 @@ class ContactStateEstimatorNode(Node):
         #: each topic in input order (so that a subscriber gets the wake-up's messages together, as from a batch).
         self._wake_up_sends: tuple[list[bytes], list[bytes]] | None = None
         self._asked = -math.inf   #: when the input thread last asked DDS (time.monotonic())
+        #: The result publishers' rcl handles: the input thread publishes pre-serialized bytes on them directly
+        #: (``publish_raw``), and holds them in use while it runs (wrench_input), as rclpy's publish() would per call.
+        self._output_raw, self._estimate_raw = self._output.handle, self._estimate_pub.handle
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
-                                  self._on_raw_batch, self._on_input_error, self._on_idle)
+                                  self._on_raw_batch, self._on_input_error, self._on_idle,
+                                  hold=(self._output_raw, self._estimate_raw))
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
         self._request_start_latency(int(values[LATENCY]))
@@ -435,7 +439,7 @@ class ContactStateEstimatorNode(Node):
         if situations is not None:
             message = situations + with_samples(samples)
             if self._wake_up_sends is None:
-                self._output.publish(message)
+                self._output_raw.publish_raw(message)
             else:
                 self._wake_up_sends[0].append(message)
             self.stats.published += 1
@@ -445,7 +449,7 @@ class ContactStateEstimatorNode(Node):
     def _send_estimate(self, estimate: bytes, samples: int) -> None:
         message = EstimateEncoder.finish(estimate, samples)
         if self._wake_up_sends is None:
-            self._estimate_pub.publish(message)
+            self._estimate_raw.publish_raw(message)
         else:
             self._wake_up_sends[1].append(message)
 
@@ -482,9 +486,9 @@ class ContactStateEstimatorNode(Node):
                 situations, estimates = self._wake_up_sends
                 self._wake_up_sends = None
                 for message in situations:
-                    self._output.publish(message)
+                    self._output_raw.publish_raw(message)
                 for message in estimates:
-                    self._estimate_pub.publish(message)
+                    self._estimate_raw.publish_raw(message)
             return
         decoded = decode_wrenches(raw)
         if decoded.bad:

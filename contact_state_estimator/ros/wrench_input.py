@@ -14,16 +14,24 @@ cannot starve them (the wait releases the GIL).
 This uses rclpy's C extension (``_rclpy.Subscription``, ``_rclpy.WaitSet``)
 directly; it is pinned by the rclpy version in requirements/run.txt and
 covered by the node tests.
+
+rclpy guards each use of a handle (``with handle:``, two calls into its C
+extension), so that a handle destroyed meanwhile is never used.  The thread
+holds its subscription, and the ``hold`` handles its callback uses (the node's
+result publishers), in use for its whole life instead: a destruction asked
+meanwhile waits until the thread ends.  On a machine whose caches go cold
+between two messages, each such call costs microseconds.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
 import sys
 import threading
 import time
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 import weakref
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -73,7 +81,7 @@ class WrenchInput:
 
     def __init__(self, node: Node, msg_type: Any, topic: str, qos: QoSProfile,
                  on_batch: Callable[[list[bytes]], None], on_error: Callable[[BaseException], None],
-                 on_idle: Callable[[], None] | None = None) -> None:
+                 on_idle: Callable[[], None] | None = None, hold: Sequence[Any] = ()) -> None:
         check_is_valid_msg_type(msg_type)   # imports the type support
         self._msg_type = msg_type
         self._context = node.context
@@ -83,6 +91,7 @@ class WrenchInput:
         self._on_batch = on_batch
         self._on_error = on_error
         self._on_idle = on_idle
+        self._hold = tuple(hold)   #: rclpy handles (e.g. publishers) held in use while the thread runs
         self._stop = threading.Event()
         self._up = threading.Event()   #: the thread is ready to serve (or has ended)
         self._go = threading.Event()   #: the thread may take messages
@@ -114,24 +123,30 @@ class WrenchInput:
             self._go.set()
 
     def _take(self) -> list[bytes]:
+        """Every queued message (at most MAX_BATCH), serialized; the thread holds the subscription in use."""
         batch: list[bytes] = []
-        with self._sub:
-            while len(batch) < MAX_BATCH:
-                taken = self._sub.take_message(self._msg_type, True)
-                if taken is None:
-                    break
-                batch.append(taken[0])
+        while len(batch) < MAX_BATCH:
+            taken = self._sub.take_message(self._msg_type, True)
+            if taken is None:
+                break
+            batch.append(taken[0])
         return batch
 
     def _run(self) -> None:
         _name_os_thread(self.os_thread_name)
-        try:
-            wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
-        except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
-            self._on_error(exc)
-            return
-        finally:
-            self._up.set()
+        with contextlib.ExitStack() as held:
+            try:
+                for handle in (self._sub, *self._hold):   # in use until the thread ends (see the module)
+                    held.enter_context(handle)
+                wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
+            except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
+                self._on_error(exc)
+                return
+            finally:
+                self._up.set()
+            self._serve(wait_set)
+
+    def _serve(self, wait_set: Any) -> None:
         self._go.wait()
         next_check = 0.0
         while not self._stop.is_set():
@@ -141,9 +156,8 @@ class WrenchInput:
                     if not self._context.ok():
                         return
                     next_check = now + CONTEXT_CHECK
-                with self._sub:
-                    wait_set.clear_entities()
-                    wait_set.add_subscription(self._sub)
+                wait_set.clear_entities()
+                wait_set.add_subscription(self._sub)
                 wait_set.wait(WAIT_NS)
                 if self.coalesce > 0:
                     self._stop.wait(self.coalesce)   # let more arrive: one wake-up, one batch

@@ -51,7 +51,7 @@ def test_blas_is_limited_to_one_thread_and_the_status_says_which_library():
 def test_a_thread_count_the_environment_chose_is_kept():
     out = _run('limit', OPENBLAS_NUM_THREADS='2')
     assert out['said'] == 'as the environment sets it (OPENBLAS_NUM_THREADS=2)'
-    assert out['threads'] and set(out['threads']) == {2}
+    assert out['threads'] and set(out['threads']) == {min(2, len(os.sched_getaffinity(0)))}   # (OpenBLAS caps it)
 
 
 def test_without_threadpoolctl_blas_is_left_as_it_is_and_the_status_says_why():

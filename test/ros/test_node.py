@@ -403,9 +403,15 @@ def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_lar
     node._to_situations = node._to_estimate = True   # both topics subscribed (the probe is)
     first, first_estimate = len(probe.results), len(probe.estimates)
     sent: list[str] = []
-    for topic, publisher in (('situations', node._output), ('estimate', node._estimate_pub)):
-        publish = publisher.publish
-        publisher.publish = lambda data, topic=topic, publish=publish: sent.append(topic) or publish(data)
+    class Recorded:   # the result publishers' rcl handles, on which the input thread publishes raw bytes
+        def __init__(self, topic: str, handle) -> None:
+            self.topic, self.handle = topic, handle
+
+        def publish_raw(self, data: bytes) -> None:
+            sent.append(self.topic)
+            self.handle.publish_raw(data)
+    node._output_raw = Recorded('situations', node._output_raw)
+    node._estimate_raw = Recorded('estimate', node._estimate_raw)
     node._on_raw_batch(raw[:-1])
     assert sizes == []   # SMALL_BATCH messages: one by one
     # and sent together at the end of the wake-up, each topic in input order, as from the batch path

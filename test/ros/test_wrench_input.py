@@ -8,12 +8,14 @@ import time
 from geometry_msgs.msg import WrenchStamped
 import pytest
 import rclpy
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_helpers import new_context, wrench_msg
 
 from contact_state_estimator.ros.wrench_input import CONTEXT_CHECK, WAIT_NS, WrenchInput
 
+InvalidHandle = rclpy_implementation.InvalidHandle
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -116,3 +118,36 @@ def test_an_input_ends_its_thread_when_its_context_shuts_down(ros, streaming):
             streamer.join(timeout=5)
         wrench_input.stop()
         node.destroy_node()
+
+
+def test_the_thread_holds_its_subscription_and_the_hold_handles_in_use_until_it_ends(ros):
+    """A destruction asked while the thread runs waits for it to end (the node's result publishers)."""
+    from rclpy.serialization import serialize_message
+
+    context, _, nodes = ros
+    node = Node('hold_test', context=context)
+    nodes.append(node)
+    out = node.create_publisher(WrenchStamped, 'held_out', RELIABLE)
+    pub = node.create_publisher(WrenchStamped, 'wrench', RELIABLE)
+    batches: list[list[bytes]] = []
+    errors: list[BaseException] = []
+    wrench_input = WrenchInput(node, WrenchStamped, 'wrench', RELIABLE,
+                               lambda batch: batches.append(batch) or out.handle.publish_raw(batch[0]),
+                               errors.append, hold=(out.handle,))
+    wrench_input.start()
+    _wait_matched(pub)
+    out.handle.destroy_when_not_in_use()   # asked while the thread holds it: deferred
+    with pytest.raises(InvalidHandle, match='destruction was requested'):
+        with out.handle:   # (a new use is refused, as rclpy refuses it)
+            pass
+    deadline = time.monotonic() + 10
+    while not batches and time.monotonic() < deadline:   # until the reader has matched the writer too
+        pub.publish(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
+        time.sleep(0.1)
+    assert batches and not errors   # the callback still published on the held handle
+    assert batches[0][0] == serialize_message(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
+    wrench_input.stop()   # the thread ends: the handles it held are released, and the deferred one destroyed
+    with pytest.raises(rclpy_implementation.RCLError, match='invalid'):   # rcl's publisher is gone
+        out.handle.publish_raw(batches[0][0])
+    with pytest.raises(InvalidHandle):   # the subscription is destroyed with the input
+        _ = wrench_input.publisher_count
