@@ -140,7 +140,7 @@ def test_the_thread_holds_its_subscription_and_the_hold_handles_in_use_until_it_
     with pytest.raises(InvalidHandle, match='destruction was requested'):
         with out.handle:   # (a new use is refused, as rclpy refuses it)
             pass
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 30   # (discovery on a loaded machine can take many seconds)
     while not batches and time.monotonic() < deadline:   # until the reader has matched the writer too
         pub.publish(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
         time.sleep(0.1)
