@@ -31,6 +31,10 @@ IntArray = NDArray[np.int8]
 
 #: Distinct compatible sets whose minimal set the single-sample path keeps (the set of results is small).
 MINIMAL_CACHE = 4096
+#: :meth:`Estimator.likely_sets`: directions, scales (times epsilon) and the most sets kept.
+SPREAD_DIRECTIONS = 512
+SPREAD_SCALES = (3.0, 10.0, 100.0)
+SPREAD_SETS = 256
 #: What became of a sample (``Classified.status``).
 OK, NON_FINITE, FRAME_MISMATCH = 0, 1, 2
 STATUS_NAMES = ('ok', 'non_finite', 'frame_mismatch')
@@ -149,6 +153,39 @@ class Estimator:
         if other.task is self.task:
             self._minimal_of = dict(other._minimal_of)
 
+    def likely_sets(self) -> list[tuple[BoolArray, BoolArray, bool]]:
+        """The distinct (compatible, minimal, uninformative) of a spread of wrenches, their minimal sets cached.
+
+        The wrenches: zero, and :data:`SPREAD_DIRECTIONS` directions spread
+        over the sphere (in units of epsilon) at :data:`SPREAD_SCALES` times
+        the resolution box.  That gives most sets a sample can have: far from
+        zero the box is small beside the wrench, and the set depends mostly
+        on its direction.  Called when a task is built, so that the first
+        sample of each of these sets does not pay for its minimal set and its
+        encoding.  At most :data:`SPREAD_SETS` sets.
+        """
+        points = np.concatenate([np.zeros((1, 3))] +   # and the zero wrench: what a sample of no contact gives
+                                [_sphere(SPREAD_DIRECTIONS) * self.eps * scale for scale in SPREAD_SCALES])
+        flags = self.view.flags(points, self.eps)
+        uninformative = np.all(np.abs(points) <= self.eps, axis=1)
+        out: list[tuple[BoolArray, BoolArray, bool]] = []
+        seen: set[tuple[bytes, bool]] = set()
+        for row, flat in zip(flags, uninformative.tolist()):
+            key = row.tobytes()
+            if (key, flat) in seen:
+                continue
+            seen.add((key, flat))
+            compatible = np.ascontiguousarray(row)
+            minimal = self._minimal_of.get(key)
+            if minimal is None:
+                minimal = self.minimal(compatible)
+                if len(self._minimal_of) < MINIMAL_CACHE:
+                    self._minimal_of[key] = minimal
+            out.append((compatible, minimal, flat))
+            if len(out) == SPREAD_SETS:
+                break
+        return out
+
     def minimal(self, compatible: BoolArray) -> BoolArray:
         """The minimal flags of one row of compatible flags, computed (:meth:`sample` caches them)."""
         minimal: BoolArray = compatible & ~(compatible @ self._subsets_t)
@@ -266,3 +303,11 @@ def checked_epsilon(values: Sequence[float], what: str = 'epsilon') -> FloatArra
     if np.any(eps <= 0):
         raise TaskError(f'{what}: every component must be > 0, got {list(map(float, eps))}')
     return eps
+
+
+def _sphere(n: int) -> FloatArray:
+    """``n`` unit vectors spread evenly over the sphere (a Fibonacci lattice), ``(n, 3)``."""
+    i = np.arange(n) + 0.5
+    polar = np.arccos(1.0 - 2.0 * i / n)
+    azimuth = math.pi * (1.0 + math.sqrt(5.0)) * i
+    return np.column_stack((np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)))

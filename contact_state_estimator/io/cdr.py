@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import struct
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -154,7 +154,13 @@ def _string(text: str) -> bytes:
 
 
 class SituationsEncoder:
-    """Serialises ``ContactSituations`` for one task, little-endian XCDR1."""
+    """Serialises ``ContactSituations`` for one task, little-endian XCDR1.
+
+    A message is the stamp, the frame_id, then a part that depends only on the
+    sets and on where the frame_id ends (modulo 8, which fixes every padding
+    after it), then the wrench.  Both the frame_id's bytes and that middle
+    part are cached, apart: the middle of a set serves every frame.
+    """
 
     #: Bound on the bytes held by the cache of encoded middles.
     CACHE_BYTES = 1 << 20
@@ -162,8 +168,9 @@ class SituationsEncoder:
     def __init__(self, task: str, names: Sequence[str]) -> None:
         self._task = _string(task)
         self._names = [_string(n) for n in names]
-        self._frames: dict[str, bytes] = {}
-        self._middles: dict[tuple[str, bytes, bool], bytes] = {}
+        self._frames: dict[str, tuple[bytes, int]] = {}
+        #: (where the frame_id's padded bytes end, modulo 8; compatible flags' bytes; uninformative) -> middle
+        self._middles: dict[tuple[int, bytes, bool], bytes] = {}
         self._cached_bytes = 0
 
     def same_layout(self, other: SituationsEncoder) -> bool:
@@ -184,15 +191,37 @@ class SituationsEncoder:
             return
         self._frames = dict(other._frames)
         self._middles = dict(other._middles)
-        self._cached_bytes = sum(len(middle) + len(key[1]) + len(key[0]) for key, middle in self._middles.items())
+        self._cached_bytes = sum(len(middle) + len(key[1]) for key, middle in self._middles.items())
 
-    def _frame(self, frame_id: str) -> bytes:
+    def framed(self, frame_id: str) -> tuple[bytes, int]:
+        """The frame_id's bytes padded to 4, and where they end (after the stamp) modulo 8: 0 or 4."""
         cached = self._frames.get(frame_id)
         if cached is None:
-            cached = _string(frame_id)
-            if len(self._frames) < 16 and len(cached) <= 256:   # a few short frames, bounded
+            chunk = _string(frame_id)
+            end = 8 + len(chunk)   # the frame_id starts after the stamp
+            pad = _pad(end, 4)
+            cached = (chunk + b'\x00' * pad, (end + pad) % 8)
+            if len(self._frames) < 16 and len(chunk) <= 256:   # a few short frames, bounded
                 self._frames[frame_id] = cached
         return cached
+
+    def _middle(self, position: int, compatible: Sequence[int], minimal: Sequence[int],
+                uninformative: bool) -> bytes:
+        """From the task string (at ``position``, 0 or 4 modulo 8) to the padding before the wrench."""
+        parts = [self._task]
+        position += len(self._task)
+        for indices in (compatible, minimal):
+            pad = _pad(position, 4)
+            parts.append(b'\x00' * pad + _UINT32.pack(len(indices)))
+            position += pad + 4
+            for index in indices:
+                chunk = self._names[index]
+                pad = _pad(position, 4)
+                parts.append(b'\x00' * pad + chunk if pad else chunk)
+                position += pad + len(chunk)
+        parts.append(b'\x01' if uninformative else b'\x00')
+        parts.append(b'\x00' * _pad(position + 1, 8))
+        return b''.join(parts)
 
     def encode(self, sec: int, nanosec: int, frame_id: str, compatible: Sequence[int],
                minimal: Sequence[int], uninformative: bool, wrench: Sequence[float], samples: int) -> bytes:
@@ -204,51 +233,42 @@ class SituationsEncoder:
                      uninformative: bool, wrench: Sequence[float]) -> bytes:
         """:meth:`encode_prefix` from flag rows; ``minimal`` must be the task's minimal set of ``compatible``.
 
-        The part between the stamp and the wrench depends only on the frame and
-        the sets, so it is cached (bounded in bytes; long frames are not kept).
+        The middle of the message depends only on the sets and on the frame_id's
+        length modulo 8, so it is cached (bounded in bytes).
         """
-        key = (frame_id, compatible.tobytes(), uninformative)
+        frame, position = self.framed(frame_id)
+        key = (position, compatible.tobytes(), uninformative)
         middle = self._middles.get(key)
         if middle is None:
-            full = self.encode_prefix(0, 0, frame_id, np.flatnonzero(compatible).tolist(),
-                                      np.flatnonzero(minimal).tolist(), uninformative, (0.0, 0.0, 0.0))
-            middle = full[12:-24]
-            if len(frame_id) <= 256:
-                if self._cached_bytes + len(middle) > self.CACHE_BYTES:
-                    self._middles.clear()
-                    self._cached_bytes = 0
-                self._middles[key] = middle
-                self._cached_bytes += len(middle) + len(key[1]) + len(frame_id)
-        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), middle, _WRENCH.pack(*wrench)))
+            middle = self.cache_middle(position, compatible, minimal, uninformative)
+        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame, middle, _WRENCH.pack(*wrench)))
+
+    def cache_middle(self, position: int, compatible: BoolArray, minimal: BoolArray, uninformative: bool) -> bytes:
+        """Encode and cache the middle of one set (``position``: 0 or 4, see :meth:`framed`); return it."""
+        middle = self._middle(position, np.flatnonzero(compatible).tolist(), np.flatnonzero(minimal).tolist(),
+                              uninformative)
+        key = (position, compatible.tobytes(), uninformative)
+        if self._cached_bytes + len(middle) + len(key[1]) > self.CACHE_BYTES:
+            self._middles.clear()
+            self._cached_bytes = 0
+        self._middles[key] = middle
+        self._cached_bytes += len(middle) + len(key[1])
+        return middle
+
+    def prepare(self, sets: Iterable[tuple[BoolArray, BoolArray, bool]]) -> None:
+        """Encode ahead the middles of (compatible, minimal, uninformative) sets, for any frame_id."""
+        for compatible, minimal, uninformative in sets:
+            for position in (0, 4):
+                if (position, compatible.tobytes(), uninformative) not in self._middles:
+                    self.cache_middle(position, compatible, minimal, uninformative)
 
     def encode_prefix(self, sec: int, nanosec: int, frame_id: str, compatible: Sequence[int],
                       minimal: Sequence[int], uninformative: bool, wrench: Sequence[float]) -> bytes:
         """The message without its last field, ``samples`` (append :func:`with_samples`)."""
-        parts = [HEADER_LE, struct.pack('<iI', sec, nanosec)]
-        position = 8
-        frame = self._frame(frame_id)
-        parts.append(frame)
-        position += len(frame)
-        for chunk in (self._task,):
-            pad = _pad(position, 4)
-            parts.append(b'\x00' * pad + chunk)
-            position += pad + len(chunk)
-        for indices in (compatible, minimal):
-            pad = _pad(position, 4)
-            parts.append(b'\x00' * pad + struct.pack('<I', len(indices)))
-            position += pad + 4
-            for index in indices:
-                chunk = self._names[index]
-                pad = _pad(position, 4)
-                parts.append(b'\x00' * pad + chunk if pad else chunk)
-                position += pad + len(chunk)
-        parts.append(b'\x01' if uninformative else b'\x00')
-        position += 1
-        pad = _pad(position, 8)
-        parts.append(b'\x00' * pad + struct.pack('<3d', *wrench))
-        position += pad + 24
+        frame, position = self.framed(frame_id)
         # samples follows: a uint32 at a 4-aligned position (it is, after 24 bytes of doubles)
-        return b''.join(parts)
+        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame,
+                         self._middle(position, compatible, minimal, uninformative), _WRENCH.pack(*wrench)))
 
 
 _UINT32 = struct.Struct('<I')
@@ -272,7 +292,7 @@ class EstimateEncoder:
         self._task = _string(task)
         self._names = [_string(n) for n in names]
         self._frames = SituationsEncoder(task, names)   # its bounded frame cache
-        self._heads: dict[tuple[str, int], bytes] = {}   #: (frame, estimate) -> bytes after the stamp
+        self._heads: dict[tuple[int, int], bytes] = {}   #: (frame_id's end modulo 8, estimate) -> bytes after it
         self._fused: dict[bytes, bytes] = {}             #: fused mask -> its string sequence
 
     def warm_from(self, other: EstimateEncoder) -> None:
@@ -283,19 +303,31 @@ class EstimateEncoder:
         self._heads = dict(other._heads)
         self._fused = dict(other._fused)
 
-    def _head(self, frame_id: str, estimate: int) -> bytes:
-        """frame_id, task and estimate strings, and the padding before ``probability`` (8-aligned)."""
-        key = (frame_id, estimate)
+    def prepare(self, fused_sets: Iterable[BoolArray]) -> None:
+        """Encode ahead every estimate's strings (for any frame_id) and these fused masks."""
+        for position in (0, 4):
+            for estimate in range(len(self._names)):
+                self._head(position, estimate)
+        for fused in fused_sets:
+            self._fused_strings(fused)
+
+    def _head(self, position: int, estimate: int) -> bytes:
+        """The task and estimate strings, and the padding before ``probability`` (8-aligned).
+
+        They follow the frame_id, whose end ``position`` (0 or 4, see
+        :meth:`SituationsEncoder.framed`) fixes the padding.
+        """
+        key = (position, estimate)
         cached = self._heads.get(key)
         if cached is None:
-            parts, position = [], 8   # CDR offsets count from after the encapsulation header: the stamp
-            for chunk in (self._frames._frame(frame_id), self._task, self._names[estimate]):
+            parts = []
+            for chunk in (self._task, self._names[estimate]):
                 pad = _pad(position, 4)
                 parts.append(b'\x00' * pad + chunk)
                 position += pad + len(chunk)
             parts.append(b'\x00' * _pad(position, 8))
             cached = b''.join(parts)
-            if len(self._heads) < CACHE_ENTRIES and len(frame_id) <= 256:
+            if len(self._heads) < CACHE_ENTRIES:
                 self._heads[key] = cached
         return cached
 
@@ -331,10 +363,11 @@ class EstimateEncoder:
         values = np.asarray(posterior, dtype='<f8')
         tail = self._fused_strings(fused)
         note_bytes = _string(note) if note else _EMPTY_STRING
+        frame, position = self._frames.framed(frame_id)
         pad = _pad(len(tail) + 1, 4)   # the tail starts at a multiple of 8; the flag is one byte
         # probability (8-aligned), the posterior's length, 4 bytes of padding (the doubles are 8-aligned
         # whether or not there are any), the posterior, time_in_estimate (8-aligned after doubles).
-        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), self._head(frame_id, estimate),
+        return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame, self._head(position, estimate),
                          _PROBABILITY.pack(probability, len(values)), values.tobytes(),
                          _DOUBLE.pack(time_in_estimate), tail, b'\x01' if configuration_used else b'\x00',
                          b'\x00' * pad, note_bytes))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 from dataclasses import dataclass
 import functools
 import gc
@@ -112,6 +113,9 @@ SMALL_BATCH = 8
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).
 LISTEN_PERIOD = 0.02
+#: Times the node's start-up rehearsal runs each made-up message through the single-sample path (Python
+#: specialises a function's bytecode after it has run a few times).
+REHEARSAL_ROUNDS = 6
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
 
@@ -157,7 +161,8 @@ class _Snapshot:
         The first real sample then finds the per-epsilon matrices, the first
         cache entries and numpy's first-call set-up done.  With ``previous``
         (same task), the tracker, the latest pose and the caches of minimal
-        sets and encoded bytes carry over.
+        sets and encoded bytes carry over; for a new task, those caches start
+        with the sets of a spread of wrenches (``Estimator.likely_sets``).
         """
         estimator = Estimator(config)
         encoder = SituationsEncoder(config.task.name, estimator.names)
@@ -165,16 +170,39 @@ class _Snapshot:
         estimates = EstimateEncoder(config.task.name, estimator.names)
         if previous is not None:
             fusion.carry_from(previous.fusion)
-            if previous.fusion.task is config.task:   # the same minimal sets: what is cached still holds
-                estimator.warm_from(previous.estimator)
-                encoder.warm_from(previous.encoder)
-                estimates.warm_from(previous.estimates)
+        if previous is not None and previous.fusion.task is config.task:   # the same minimal sets: the caches hold
+            estimator.warm_from(previous.estimator)
+            encoder.warm_from(previous.encoder)
+            estimates.warm_from(previous.estimates)
+        else:   # a new task: the minimal sets and bytes of most sets it can give, ahead of the first sample
+            sets = estimator.likely_sets()
+            encoder.prepare(sets)
+            estimates.prepare(compatible for compatible, _, _ in sets)
         snapshot = cls(estimator, encoder,
                        OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                     float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
                        fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None)
         snapshot.rehearse(config.frame_id)
         return snapshot
+
+    def rehearsal(self) -> _Snapshot:
+        """A copy to run made-up samples through: its own tracker state and output policy, the same caches."""
+        fusion = copy.copy(self.fusion)
+        if self.fusion.tracker is not None:
+            fusion.tracker = self.fusion.tracker.rehearsal()
+        return dataclasses.replace(self, fusion=fusion, policy=OutputPolicy(self.policy.mode, self.policy.max_period),
+                                   held=None, held_estimate=None)
+
+    def rehearsal_messages(self, frame_id: str) -> list[bytes]:
+        """Made-up serialized wrenches whose samples are classified into non-empty sets (so nothing is warned)."""
+        out = []
+        for values in ([0.0] * 6, [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05], [2.0, 1.0, 0.0, 0.0, 0.0, -0.1],
+                       [0.0, 3.0, 0.0, 0.0, 0.0, 0.0]):
+            data = encode_wrench(0, 0, frame_id, values)
+            s = self.estimator.sample(decode_wrench(data)[3], frame_id)
+            if s.status == OK and b'\x01' in s.key:
+                out.append(data)
+        return out
 
     def rehearse(self, frame_id: str) -> None:
         """Run made-up samples through the single-sample path, publishing nothing and changing no state.
@@ -184,9 +212,7 @@ class _Snapshot:
         takes its first message (creating the node's entities and starting
         the thread evict the warm caches).
         """
-        fusion = copy.copy(self.fusion)
-        if self.fusion.tracker is not None:
-            fusion.tracker = self.fusion.tracker.rehearsal()
+        fusion = self.rehearsal().fusion
         for k, values in enumerate(([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3):
             _, _, frame, six = decode_wrench(encode_wrench(0, 0, frame_id, values))
             s = self.estimator.sample(six, frame)
@@ -263,7 +289,29 @@ class ContactStateEstimatorNode(Node):
         self._request_start_latency(int(values[LATENCY]))
         # Last: nothing may answer before the node is whole.  The rehearsal runs after the input thread
         # is up (starting it evicts what the rehearsal warms) and before it takes its first message.
-        self._input.start(before_serving=lambda: self._snapshot.rehearse(self._config.frame_id))
+        self._input.start(before_serving=self._rehearse)
+
+    def _rehearse(self) -> None:
+        """Just before the first message: the snapshot's rehearsal, then made-up messages through :meth:`_one`.
+
+        Running the node's own code some times first makes the first real
+        sample find it warm (and Python's specialised bytecode in place).  The
+        made-up messages go to a copy of the snapshot (:meth:`_Snapshot.rehearsal`),
+        a throwaway statistics, and a list in place of the publishers: nothing is
+        published and no state changes.  Runs before the input thread takes a
+        message, with no executor spinning the node yet.
+        """
+        snapshot, frame_id = self._snapshot, self._config.frame_id
+        snapshot.rehearse(frame_id)
+        saved = (self.stats, self._wake_up_sends, self._latest, self._to_situations, self._to_estimate)
+        self._snapshot, self.stats, self._wake_up_sends = snapshot.rehearsal(), Statistics(), ([], [])
+        self._to_situations = self._to_estimate = True
+        try:
+            for message in snapshot.rehearsal_messages(frame_id) * REHEARSAL_ROUNDS:
+                self._one(message)
+        finally:
+            self._snapshot = snapshot
+            self.stats, self._wake_up_sends, self._latest, self._to_situations, self._to_estimate = saved
 
     def _request_start_latency(self, microseconds: int) -> None:
         """Make the start value's CPU latency request; if the kernel refuses, say why and go on without."""
@@ -369,6 +417,9 @@ class ContactStateEstimatorNode(Node):
         if task_changed:
             self._publish_task()
         self.get_logger().info(self._describe('now using'))
+        # Again, last: building, the parameter event and the log line evicted what the first rehearsal warmed.
+        # It only reads what the wrench thread shares (its made-up sets are cached), so it may run beside it.
+        snapshot.rehearse(pending.frame_id)
 
     def _publish_task(self) -> None:
         now = self.get_clock().now().to_msg()

@@ -10,6 +10,7 @@ from contact_state_estimator.estimation.estimator import (
     FRAME_MISMATCH,
     NON_FINITE,
     OK,
+    SPREAD_SETS,
     Estimator,
     build_config,
 )
@@ -96,3 +97,26 @@ def test_a_warmed_estimator_keeps_the_minimal_sets_of_the_same_task_only():
     reloaded = Estimator(build_config({'task_file': TASK}))   # the same file loaded again: another Task
     reloaded.warm_from(old)
     assert reloaded._minimal_of == {}
+
+
+@pytest.mark.parametrize('params', [
+    {},
+    {'sensor_pose': [0.02, -0.01, 0.4], 'reaction_sign': -1, 'plane': 'yz'},
+    {'bias.force': [1.0, -2.0, 0.5], 'bias.torque': [0.01, 0.02, -0.03], 'plane': 'zx'},
+    {'epsilon.fx': 3.0, 'epsilon.fy': 3.0, 'epsilon.tau': 0.2},
+])
+def test_the_likely_sets_are_distinct_cached_and_cover_most_samples(params):
+    estimator = _estimator(**params)
+    sets = estimator.likely_sets()
+    keys = [(compatible.tobytes(), uninformative) for compatible, _, uninformative in sets]
+    assert 0 < len(keys) == len(set(keys)) <= SPREAD_SETS
+    for compatible, minimal, _ in sets:
+        assert minimal.tolist() == estimator.minimal(compatible).tolist()
+        assert estimator._minimal_of[compatible.tobytes()] is minimal   # cached for the single-sample path
+    rng = np.random.default_rng(7)
+    batch = estimator.classify(rng.normal(0, 4, (2000, 3)), rng.normal(0, 0.15, (2000, 3)))
+    seen = [(row.tobytes(), bool(flat)) for row, flat in zip(batch.compatible, batch.uninformative)]
+    assert np.mean([key in set(keys) for key in seen]) >= 0.9   # (0.92 to 1.0 in these four)
+    zero = estimator.sample([*estimator.config.bias_force, *estimator.config.bias_torque], '')
+    assert (zero.key, zero.uninformative) in set(keys)   # no contact: the zero wrench
+    assert estimator.likely_sets() is not sets and [(c.tobytes(), u) for c, _, u in estimator.likely_sets()] == keys

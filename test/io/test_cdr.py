@@ -116,7 +116,7 @@ def test_encoding_from_flags_equals_encoding_from_indices_and_the_cache_is_bound
     for k in range(300):
         compatible = rng.random(12) < 0.4
         minimal = compatible & (np.cumsum(compatible) <= 2)   # a function of compatible, as the cache needs
-        frame = ['', 'ab', 'sensor'][k % 3] if k < 290 else 'x' * (1000 + k)   # long frames are not cached
+        frame = FRAME_LENGTHS[k % len(FRAME_LENGTHS)] if k < 290 else 'x' * (1000 + k)   # long: not cached
         wrench = rng.normal(0, 1, 3).tolist()
         for _ in range(2):   # the second call hits the cache
             got = encoder.encode_flags(k, 2 * k, frame, compatible, minimal, bool(k % 2), wrench)
@@ -125,7 +125,46 @@ def test_encoding_from_flags_equals_encoding_from_indices_and_the_cache_is_bound
             assert deserialize_message(got + struct.pack('<I', 1), ContactSituations) == \
                 deserialize_message(want + struct.pack('<I', 1), ContactSituations)
     assert encoder._cached_bytes <= SituationsEncoder.CACHE_BYTES
-    assert all(len(f) <= 256 for f, _, _ in encoder._middles)
+    assert all(len(f) <= 256 for f in encoder._frames) and len(encoder._frames) <= 16
+    # a set's middle serves every frame_id: one per set and frame_id end (modulo 8: two kinds)
+    assert {position for position, _, _ in encoder._middles} == {0, 4}
+
+
+#: frame_ids of every length modulo 8 (each padding before and after the sets)
+FRAME_LENGTHS = ['', 'a', 'ab', 'abc', 'abcd', 'abcde', 'sensor', 'ü_sens']
+
+
+def test_prepared_encoders_give_the_same_bytes_for_any_frame_and_encode_nothing_more():
+    from contact_state_estimator.io.cdr import EstimateEncoder
+    from contact_state_msgs.msg import ContactEstimate
+    names = [f's{i}' for i in range(9)]
+    rng = np.random.default_rng(9)
+    sets = []
+    for _ in range(25):
+        compatible = rng.random(9) < 0.5
+        sets.append((compatible, compatible & (np.cumsum(compatible) <= 2), bool(rng.random() < 0.3)))
+    prepared, estimates = SituationsEncoder('t', names), EstimateEncoder('t', names)
+    prepared.prepare(sets)
+    estimates.prepare(compatible for compatible, _, _ in sets)
+    cached = (dict(prepared._middles), dict(estimates._heads), dict(estimates._fused))
+    assert len(cached[0]) == 2 * len({(c.tobytes(), u) for c, _, u in sets}) and len(cached[1]) == 2 * len(names)
+    posterior = np.full(9, 1 / 9)
+    for k, frame in enumerate(FRAME_LENGTHS * 3):
+        compatible, minimal, uninformative = sets[k % len(sets)]
+        fresh, fresh_estimates = SituationsEncoder('t', names), EstimateEncoder('t', names)
+        got = prepared.encode_flags(k, 3, frame, compatible, minimal, uninformative, (1.0, -2.0, 0.5))
+        want = fresh.encode_prefix(k, 3, frame, np.flatnonzero(compatible).tolist(), np.flatnonzero(minimal).tolist(),
+                                   uninformative, (1.0, -2.0, 0.5))
+        assert deserialize_message(got + struct.pack('<I', 1), ContactSituations) == \
+            deserialize_message(want + struct.pack('<I', 1), ContactSituations)
+        assert len(got) == len(want)
+        estimate = k % len(names)
+        got = estimates.encode_prefix(k, 3, frame, estimate, 0.25, posterior, 1.5, compatible, False, '')
+        want = fresh_estimates.encode_prefix(k, 3, frame, estimate, 0.25, posterior, 1.5,
+                                             np.flatnonzero(compatible).tolist(), False, '')
+        assert deserialize_message(EstimateEncoder.finish(got, 2), ContactEstimate) == \
+            deserialize_message(EstimateEncoder.finish(want, 2), ContactEstimate)
+    assert (prepared._middles, estimates._heads, estimates._fused) == cached   # every one was a hit
 
 
 @pytest.mark.parametrize('frame', FRAMES)
@@ -190,8 +229,11 @@ def test_a_warmed_encoder_starts_from_a_copy_of_the_caches_of_one_with_the_same_
         fresh = SituationsEncoder('t', names)
         assert new.encode_flags(k, 7, 'ab', compatible, compatible, bool(k % 2), (4.0, 5.0, 6.0)) == \
             fresh.encode_flags(k, 7, 'ab', compatible, compatible, bool(k % 2), (4.0, 5.0, 6.0))
-    new.encode_flags(0, 0, 'cd', rows[0], rows[0], False, (0.0, 0.0, 0.0))
-    assert ('cd', rows[0].tobytes(), False) not in old._middles   # the copy is the new one's own
+    unseen = np.ones(6, dtype=bool)
+    assert all(key[1] != unseen.tobytes() for key in old._middles)
+    new.encode_flags(0, 0, 'cd', unseen, unseen, False, (0.0, 0.0, 0.0))
+    key = (0, unseen.tobytes(), False)   # ('cd' ends 0 modulo 8)
+    assert key in new._middles and key not in old._middles   # the copy is the new one's own
     for other in (SituationsEncoder('other task', names), SituationsEncoder('t', names[:5] + ['x'])):
         other.warm_from(old)   # another task or other names: nothing is taken
         assert other._middles == {} and other._cached_bytes == 0

@@ -522,12 +522,15 @@ def test_a_parameter_set_keeps_the_caches_of_the_same_task_and_a_new_task_file_d
     assert set(old.estimator._minimal_of) <= set(new.estimator._minimal_of)
     again = send(node, probe, [wrench_msg(*PUSH, 'block', sec=2)])[0]
     assert (list(again.compatible), list(again.minimal)) == (list(first.compatible), list(first.minimal))
+    marker = (0, b'marker', False)   # an entry only the old caches hold: it must not be carried over
+    new.encoder._middles[marker] = b''
+    new.estimator._minimal_of[b'marker'] = np.zeros(0, dtype=bool)
     copy = tmp_path / 'same_names.yaml'   # the same task and names, loaded afresh: nothing is carried over
     copy.write_text(Path(TASK).read_text())
     assert node.set_parameters([Parameter('task_file', value=str(copy))])[0].successful
     reloaded = node._snapshot
     assert reloaded.estimator.task is not new.estimator.task
-    fresh = _Snapshot.of(node.config)   # what a snapshot built without a previous one holds: its rehearsal's
+    fresh = _Snapshot.of(node.config)   # what a snapshot built without a previous one holds: its spread's sets
     assert set(reloaded.encoder._middles) == set(fresh.encoder._middles)
     assert set(reloaded.estimator._minimal_of) == set(fresh.estimator._minimal_of)
-    assert set(new.encoder._middles) - set(fresh.encoder._middles)   # so something was not carried over
+    assert marker not in reloaded.encoder._middles and b'marker' not in reloaded.estimator._minimal_of

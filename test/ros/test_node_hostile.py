@@ -97,9 +97,9 @@ def test_many_long_frame_ids_do_not_grow_memory(ros):
     long_frames = [f'{i:06d}' + 'x' * 60_000 for i in range(60)]
     results = send(node, probe, [wrench_msg(*PUSH, frame) for frame in long_frames])
     assert [r.header.frame_id for r in results] == long_frames
-    assert sum(len(v) for v in encoder._frames.values()) <= 16 * 256
+    assert sum(len(chunk) for chunk, _ in encoder._frames.values()) <= 16 * 260   # (padded to 4)
     assert encoder._cached_bytes <= encoder.CACHE_BYTES
-    assert sum(len(k[0]) + len(v) for k, v in encoder._middles.items()) <= encoder.CACHE_BYTES
+    assert sum(len(k[1]) + len(v) for k, v in encoder._middles.items()) <= encoder.CACHE_BYTES
     # Beyond MAX_STRING (64 KiB) a frame_id is not decoded: the message is skipped and counted.
     send(node, probe, [wrench_msg(*PUSH, 'y' * 100_000)])
     assert node.stats.malformed == 1
