@@ -236,7 +236,8 @@ class SituationsEncoder:
         The middle of the message depends only on the sets and on the frame_id's
         length modulo 8, so it is cached (bounded in bytes).
         """
-        frame, position = self.framed(frame_id)
+        framed = self._frames.get(frame_id)   # (framed() inlined for the usual case: a known frame)
+        frame, position = framed if framed is not None else self.framed(frame_id)
         key = (position, compatible.tobytes(), uninformative)
         middle = self._middles.get(key)
         if middle is None:
@@ -363,7 +364,8 @@ class EstimateEncoder:
         values = np.asarray(posterior, dtype='<f8')
         tail = self._fused_strings(fused)
         note_bytes = _string(note) if note else _EMPTY_STRING
-        frame, position = self._frames.framed(frame_id)
+        framed = self._frames._frames.get(frame_id)
+        frame, position = framed if framed is not None else self._frames.framed(frame_id)
         pad = _pad(len(tail) + 1, 4)   # the tail starts at a multiple of 8; the flag is one byte
         # probability (8-aligned), the posterior's length, 4 bytes of padding (the doubles are 8-aligned
         # whether or not there are any), the posterior, time_in_estimate (8-aligned after doubles).

@@ -113,8 +113,11 @@ SMALL_BATCH = 8
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).
 LISTEN_PERIOD = 0.02
-#: Times the node's start-up rehearsal runs each made-up message through the single-sample path (Python
-#: specialises a function's bytecode after it has run a few times).
+#: Made-up raw wrenches (fx, fy, fz, tx, ty, tz) of the rehearsals; and the times the node's rehearsal runs
+#: each (those of a non-empty set) through its own single-sample path (Python specialises a function's
+#: bytecode after it has run a few times).
+REHEARSAL_WRENCHES = ((0.0,) * 6, (3.0, -2.0, 1.0, 0.1, -0.2, 0.3), (-1.0, 4.0, 0.5, 0.0, 0.0, 0.05),
+                      (2.0, 1.0, 0.0, 0.0, 0.0, -0.1), (0.0, 3.0, 0.0, 0.0, 0.0, 0.0))
 REHEARSAL_ROUNDS = 6
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
@@ -143,6 +146,8 @@ class _Snapshot:
     #: as what encodes them: a run's inputs are encoded only if the run's result is published.
     held: Callable[[], bytes] | None = None
     held_estimate: Callable[[], bytes] | None = None
+    #: Made-up serialized wrenches for the node's rehearsal (:meth:`rehearse` has classified and encoded them).
+    messages: list[bytes] = dataclasses.field(default_factory=list)
 
     @property
     def tracking(self) -> bool:
@@ -193,31 +198,25 @@ class _Snapshot:
         return dataclasses.replace(self, fusion=fusion, policy=OutputPolicy(self.policy.mode, self.policy.max_period),
                                    held=None, held_estimate=None)
 
-    def rehearsal_messages(self, frame_id: str) -> list[bytes]:
-        """Made-up serialized wrenches whose samples are classified into non-empty sets (so nothing is warned)."""
-        out = []
-        for values in ([0.0] * 6, [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05], [2.0, 1.0, 0.0, 0.0, 0.0, -0.1],
-                       [0.0, 3.0, 0.0, 0.0, 0.0, 0.0]):
-            data = encode_wrench(0, 0, frame_id, values)
-            s = self.estimator.sample(decode_wrench(data)[3], frame_id)
-            if s.status == OK and b'\x01' in s.key:
-                out.append(data)
-        return out
-
     def rehearse(self, frame_id: str) -> None:
         """Run made-up samples through the single-sample path, publishing nothing and changing no state.
 
         The tracker runs on a copy.  Called when built, and again once the
         node is whole and its input thread is up, just before that thread
         takes its first message (creating the node's entities and starting
-        the thread evict the warm caches).
+        the thread evict the warm caches).  Sets :attr:`messages`: the
+        made-up wrenches whose sets are not empty, all now cached.
         """
         fusion = self.rehearsal().fusion
-        for k, values in enumerate(([0.0] * 6, [3.0, -2.0, 1.0, 0.1, -0.2, 0.3], [-1.0, 4.0, 0.5, 0.0, 0.0, 0.05]) * 3):
-            _, _, frame, six = decode_wrench(encode_wrench(0, 0, frame_id, values))
+        messages = []
+        for k, values in enumerate(REHEARSAL_WRENCHES * 2):
+            data = encode_wrench(0, 0, frame_id, values)
+            _, _, frame, six = decode_wrench(data)
             s = self.estimator.sample(six, frame)
             if s.compatible is None or s.minimal is None:
                 continue
+            if b'\x01' in s.key and k < len(REHEARSAL_WRENCHES):   # a non-empty set: nothing is warned about
+                messages.append(data)
             self.encoder.encode_flags(0, 0, frame, s.compatible, s.minimal, s.uninformative, s.wrench)
             # and what a set not seen before costs: its minimal set, and its bytes (cached after one sample)
             minimal = self.estimator.minimal(s.compatible)
@@ -232,6 +231,7 @@ class _Snapshot:
                                              fused, used, note)
                 self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
                                              np.flatnonzero(fused).tolist(), used, note)   # fused, uncached
+        self.messages = messages
 
 
 class ContactStateEstimatorNode(Node):
@@ -289,29 +289,30 @@ class ContactStateEstimatorNode(Node):
         self._request_start_latency(int(values[LATENCY]))
         # Last: nothing may answer before the node is whole.  The rehearsal runs after the input thread
         # is up (starting it evicts what the rehearsal warms) and before it takes its first message.
-        self._input.start(before_serving=self._rehearse)
+        self._input.start(before_serving=lambda: self._rehearse(self._snapshot, self._config.frame_id))
 
-    def _rehearse(self) -> None:
-        """Just before the first message: the snapshot's rehearsal, then made-up messages through :meth:`_one`.
+    def _rehearse(self, snapshot: _Snapshot, frame_id: str) -> None:
+        """The snapshot's rehearsal, then its made-up messages through :meth:`_one`, on a stand-in for the node.
 
-        Running the node's own code some times first makes the first real
+        Running the node's own code some times first makes the next real
         sample find it warm (and Python's specialised bytecode in place).  The
-        made-up messages go to a copy of the snapshot (:meth:`_Snapshot.rehearsal`),
-        a throwaway statistics, and a list in place of the publishers: nothing is
-        published and no state changes.  Runs before the input thread takes a
-        message, with no executor spinning the node yet.
+        stand-in is an uninitialised instance of this class that holds only
+        what :meth:`_one` uses: a copy of the snapshot
+        (:meth:`_Snapshot.rehearsal`), throwaway statistics, and lists in place
+        of the publishers.  So nothing is published and this node's state is
+        not touched, and it may run beside the wrench thread: it only reads
+        what they share, since :meth:`_Snapshot.rehearse` has cached its sets.
+        A failure is logged and the node goes on without the warm-up.
         """
-        snapshot, frame_id = self._snapshot, self._config.frame_id
         snapshot.rehearse(frame_id)
-        saved = (self.stats, self._wake_up_sends, self._latest, self._to_situations, self._to_estimate)
-        self._snapshot, self.stats, self._wake_up_sends = snapshot.rehearsal(), Statistics(), ([], [])
-        self._to_situations = self._to_estimate = True
+        stand_in = object.__new__(type(self))
+        vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
+                              _to_situations=True, _to_estimate=True, _wake_up_sends=([], []), _last_warning={})
         try:
-            for message in snapshot.rehearsal_messages(frame_id) * REHEARSAL_ROUNDS:
-                self._one(message)
-        finally:
-            self._snapshot = snapshot
-            self.stats, self._wake_up_sends, self._latest, self._to_situations, self._to_estimate = saved
+            for message in snapshot.messages * REHEARSAL_ROUNDS:
+                stand_in._one(message)
+        except Exception as exc:  # noqa: BLE001 - a warm-up only: never a reason to stop or to refuse a set
+            self.get_logger().warning(f'the rehearsal of the single-sample path failed (going on without): {exc!r}')
 
     def _request_start_latency(self, microseconds: int) -> None:
         """Make the start value's CPU latency request; if the kernel refuses, say why and go on without."""
@@ -418,8 +419,7 @@ class ContactStateEstimatorNode(Node):
             self._publish_task()
         self.get_logger().info(self._describe('now using'))
         # Again, last: building, the parameter event and the log line evicted what the first rehearsal warmed.
-        # It only reads what the wrench thread shares (its made-up sets are cached), so it may run beside it.
-        snapshot.rehearse(pending.frame_id)
+        self._rehearse(snapshot, pending.frame_id)
 
     def _publish_task(self) -> None:
         now = self.get_clock().now().to_msg()

@@ -191,31 +191,60 @@ def test_markers_switched_on_and_off_at_run_time_arm_and_disarm_their_timer(ros)
 
 
 @pytest.mark.parametrize('mode', ['every_sample', 'on_change'])
-def test_the_start_up_rehearsal_runs_the_node_path_and_leaves_no_trace(ros, monkeypatch, mode):
+def test_the_rehearsals_run_the_node_path_on_a_stand_in_and_leave_no_trace(ros, monkeypatch, mode):
+    from rclpy.parameter import Parameter
+
     from contact_state_estimator.ros import node as node_module
     calls = []
     one = node_module.ContactStateEstimatorNode._one
 
-    def recorded(self, data):   # what _one sees while the node is being built
-        calls.append((self._snapshot, self.stats, self._wake_up_sends))
+    def recorded(self, data):   # who runs _one, on what
+        calls.append((self, self._snapshot, self.stats, self._wake_up_sends))
         one(self, data)
     monkeypatch.setattr(node_module.ContactStateEstimatorNode, '_one', recorded)
     node, probe = start(ros, **EPS, **{'markers.enabled': True, 'output.mode': mode})
-    # the rehearsal: made-up messages through _one, on a copy of the snapshot, with throwaway statistics
-    # and the sends collected in lists
+    # at start: made-up messages through _one, on a stand-in with a copy of the snapshot, throwaway
+    # statistics and the sends collected in lists
     assert len(calls) >= 2 * node_module.REHEARSAL_ROUNDS
-    assert all(snapshot is not node._snapshot and snapshot.estimator is node._snapshot.estimator and
-               stats is not node.stats and sends is not None for snapshot, stats, sends in calls)
-    assert all(len(sends[0]) == len(sends[1]) > 0 for _, _, sends in calls[-1:])   # both were "published"
+
+    def on_stand_ins(calls):
+        return all(who is not node and snapshot is not node._snapshot and snapshot.estimator is node._snapshot.estimator
+                   and stats is not node.stats and sends is not None for who, snapshot, stats, sends in calls)
+    assert on_stand_ins(calls)
+    assert all(len(sends[0]) == len(sends[1]) > 0 for *_, sends in calls[-1:])   # both were "published"
     tracker = node._snapshot.fusion.tracker
     assert tracker.last_stamp is None and np.array_equal(tracker.belief, tracker.prior)
-    assert calls[0][0].fusion.tracker is not tracker
+    assert calls[0][1].fusion.tracker is not tracker
     assert node.stats.received == 0 and node.stats.published == 0 and node.stats.unsent == 0
     assert node._wake_up_sends is None and node._latest is None and node._snapshot.held is None
-    assert (node._to_situations, node._to_estimate) == (True, True)
     probe.spin_until(lambda: False, 0.3)
     assert probe.results == [] and probe.estimates == []   # nothing was published
     calls.clear()
     (result,) = send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])
-    assert calls[0][0] is node._snapshot and calls[0][2] is None   # a real sample: the node's own state
+    assert [who for who, *_ in calls] == [node] and calls[0][1] is node._snapshot and calls[0][3] is None
     assert result.samples == 1 and node.stats.received == 1 and node.stats.published == 1
+    belief = tracker.belief.copy()
+    calls.clear()
+    assert node.set_parameters([Parameter('epsilon.tau', value=EPS['epsilon.tau'] * 2)])[0].successful
+    assert len(calls) >= 2 * node_module.REHEARSAL_ROUNDS and on_stand_ins(calls)   # a set rehearses too
+    assert np.array_equal(node._snapshot.fusion.tracker.belief, belief) and node.stats.received == 1
+    probe.spin_until(lambda: False, 0.3)
+    assert len(probe.results) == 1
+
+
+def test_a_failing_rehearsal_is_logged_and_the_node_goes_on(ros, monkeypatch):
+    from contact_state_estimator.ros import node as node_module
+    one = node_module.ContactStateEstimatorNode._one
+    warnings = []
+
+    def failing(self, data):
+        if '_parameters' not in vars(self):   # a stand-in: Node.__init__ never ran on it
+            raise RuntimeError('broken rehearsal')
+        one(self, data)
+    monkeypatch.setattr(node_module.ContactStateEstimatorNode, '_one', failing)
+    monkeypatch.setattr(node_module.ContactStateEstimatorNode, 'get_logger',
+                        lambda self: type('L', (), {'warning': lambda _, text: warnings.append(text),
+                                                    'info': lambda _, text: None})())
+    node, probe = start(ros, **EPS)
+    assert any('broken rehearsal' in w for w in warnings)
+    assert len(send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])) == 1
