@@ -304,11 +304,11 @@ class ContactStateEstimatorNode(Node):
         what they share, since :meth:`_Snapshot.rehearse` has cached its sets.
         A failure is logged and the node goes on without the warm-up.
         """
-        snapshot.rehearse(frame_id)
-        stand_in = object.__new__(type(self))
-        vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
-                              _to_situations=True, _to_estimate=True, _wake_up_sends=([], []), _last_warning={})
-        try:
+        try:   # (the snapshot's rehearsal has run once already, when it was built: a failure there is raised)
+            snapshot.rehearse(frame_id)
+            stand_in = object.__new__(type(self))
+            vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
+                                  _to_situations=True, _to_estimate=True, _wake_up_sends=([], []), _last_warning={})
             for message in snapshot.messages * REHEARSAL_ROUNDS:
                 stand_in._one(message)
         except Exception as exc:  # noqa: BLE001 - a warm-up only: never a reason to stop or to refuse a set

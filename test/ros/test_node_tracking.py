@@ -246,5 +246,10 @@ def test_a_failing_rehearsal_is_logged_and_the_node_goes_on(ros, monkeypatch):
                         lambda self: type('L', (), {'warning': lambda _, text: warnings.append(text),
                                                     'info': lambda _, text: None})())
     node, probe = start(ros, **EPS)
-    assert any('broken rehearsal' in w for w in warnings)
+    assert sum('broken rehearsal' in w for w in warnings) == 1
     assert len(send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])) == 1
+    # after a set too: the set stands, and so does the node
+    from rclpy.parameter import Parameter
+    assert node.set_parameters([Parameter('epsilon.tau', value=EPS['epsilon.tau'] * 2)])[0].successful
+    assert sum('broken rehearsal' in w for w in warnings) == 2 and node.config.eps[2] == EPS['epsilon.tau'] * 2
+    assert len(send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.1))])) == 1
