@@ -10,6 +10,8 @@
  *   argv[1].raw        the results: per result, int64 arrival (ns), uint32 length, the bytes;
  *   argv[1].estimates  the number of estimates taken;
  *   argv[1].cpu        its own CPU seconds (user + system) until it stopped receiving.
+ * It writes argv[1].ready once it has a result (and an estimate, when it counts them): the
+ * benchmark's warm-ups go on until then. 
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
 #include "rcl_setup.h"
 #include <rmw/serialized_message.h>
@@ -86,6 +88,7 @@ int main(int argc, char **argv) {
   rmw_serialized_message_t in = rmw_get_zero_initialized_serialized_message();
   CHECK(rmw_serialized_message_init(&in, 4096, &alloc));
   long long estimated = 0, taken = 0;
+  int ready = 0;
   const int64_t start = now_ns(CLOCK_MONOTONIC);
   int64_t last = start;
   while (!stop && rcl_context_is_valid(&ctx)) {
@@ -105,6 +108,10 @@ int main(int argc, char **argv) {
     }
     while (estimates && take_serialized(&estimate, &in)) ++estimated;
     if (got) last = now_ns(CLOCK_MONOTONIC);
+    if (!ready && taken > 0 && (!estimates || estimated > 0)) {
+      if (write_text(argv[1], ".ready", "1") != 0) return 1;
+      ready = 1;
+    }
   }
   struct rusage use; getrusage(RUSAGE_SELF, &use);
   const double cpu = use.ru_utime.tv_sec + use.ru_utime.tv_usec / 1e6 + use.ru_stime.tv_sec + use.ru_stime.tv_usec / 1e6;

@@ -81,7 +81,8 @@ CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'peers'
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
-WARM_UPS = 20             #: warm-up inputs before each run
+WARM_UPS = 20             #: warm-up inputs before each run (at least; more until the receiver has results)
+READY_TIMEOUT = 30.0      #: the longest the warm-ups wait for the receiver's first result (s)
 TAU = (0.000665, 0.0025)   #: the two epsilon.tau values of the params case
 
 
@@ -185,6 +186,12 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
 
     kept: list[bytes] = []             #: lean: the results as received, read after the run
     arrivals: list[tuple[int, int]] = []   #: lean: (arrival, how many results) per wake-up
+    ready = [False]   #: a result (and an estimate, when counted) has come: the run may start (see run_case)
+
+    def mark_ready() -> None:
+        if not ready[0] and (rows or kept) and (not estimates or estimated[0]):
+            ready[0] = True
+            Path(str(out) + '.ready').write_text('1')
 
     def on_batch(batch: list[bytes]) -> None:
         now = time.time_ns()
@@ -196,6 +203,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
                 rows.append(result_row(data, now))
                 sets.append(compatible_names(data))
         last[0] = time.monotonic()
+        mark_ready()
 
     rclpy.init()
     node = rclpy.create_node('node_bench_receiver')
@@ -213,6 +221,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
     if estimates:
         def count(batch: list[bytes]) -> None:
             estimated[0] += len(batch)
+            mark_ready()
         estimate_input = WrenchInput(node, ContactEstimate, 'contact_estimate', OUTPUT_QOS, count, print)
         estimate_input.start()
     start = time.monotonic()
@@ -556,8 +565,14 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                                                or node.count_subscribers('contact_situations') == 0
                                                or (estimates and node.count_subscribers('contact_estimate') == 0)):
             time.sleep(0.1)
-        for _ in range(WARM_UPS):
+        # At least WARM_UPS, and then on until the receiver has had a result from the node or echo (and an
+        # estimate, when it counts them): seeing the receiver in the graph does not mean the node's or echo's
+        # publishers have matched it, and on a loaded machine that can take seconds more.
+        warm_ups, ready = 0, Path(str(out) + '.ready')
+        ready_by = time.monotonic() + READY_TIMEOUT
+        while warm_ups < WARM_UPS or (not ready.exists() and time.monotonic() < ready_by):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
+            warm_ups += 1
             time.sleep(0.1)
         # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
         # discovery completes on its side); the echoes publish no diagnostics.
@@ -646,7 +661,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     data, sets = data[keep], [s for s, ok in zip(sets, keep) if ok]
     lat = (data[:, 1] - data[:, 0]) / 1e6
     accounted = int(data[:, 2].sum())
-    result = {'rate': rate, 'achieved': achieved, 'sent': sent, 'messages': len(data), 'accounted': accounted,
+    result = {'rate': rate, 'achieved': achieved, 'sent': sent, 'warm_ups': warm_ups, 'ready': ready.exists(),
+              'messages': len(data), 'accounted': accounted,
               'drops': sent - accounted,
               'p50_ms': float(np.median(lat)) if len(lat) else float('nan'),
               'p99_ms': float(np.percentile(lat, 99)) if len(lat) else float('nan'),

@@ -29,7 +29,7 @@ for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True
                       ('old harness', dict(target='node', lean=False))):
     r = nb.run_case(500.0, 1.0, **kwargs)
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
-                                    'threads_us', 'loops', 'per_wakeup')}
+                                    'threads_us', 'loops', 'per_wakeup', 'warm_ups', 'ready')}
     out[label]['row'] = nb._row(label, r)
 try:
     nb.build_c_echo()
@@ -37,13 +37,14 @@ except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not meas
     out['c_echo'] = str(exc)
 else:
     r = nb.run_case(500.0, 1.0, 'c_echo')
-    out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us', 'estimates')}
+    out['c_echo'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'threads_us', 'estimates', 'ready')}
     r = nb.run_case(500.0, 1.0, 'c_echo', echo_estimates=True)   # the node's two outputs
-    out['c_echo two'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'estimates')}
+    out['c_echo two'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'exit', 'estimates', 'warm_ups', 'ready')}
     # the C neighbours: a driver and a consumer on rcl, as C++ ones would be
     r = nb.run_case(500.0, 1.0, 'node', receiver='c', publisher='c')
     out['c_peers'] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
-                                        'loops', 'per_wakeup', 'publisher_cpu_pct', 'receiver_cpu_s')}
+                                        'loops', 'per_wakeup', 'publisher_cpu_pct', 'receiver_cpu_s', 'warm_ups',
+                                        'ready')}
     out['c_peers']['lags'] = (r['stamps'] - r['sent_stamps']).tolist()
     out['c_peers']['consistent'] = nb._consistency(r)   # (results equal to their input's classification, checked)
     out['c_peers']['distinct_sets'] = len(set(r['sets']))
@@ -78,13 +79,15 @@ def test_node_benchmark_smoke():
     for r in (node, lean, echo, two, profile, numpy, old):   # 500 inputs fit in the queues: all accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
+        # the timed inputs began once the receiver had results: the warm-ups went on until then
+        assert r['ready'] and r['warm_ups'] >= out['warm_ups']
     # on_change: few results, each standing for its run; the estimates come with them (and with
     # the results of the warm-up inputs, which the receiver does not count)
     assert node['node_received'] == 500 and node['messages'] < node['accounted']
-    assert node['messages'] < node['estimates'] <= node['messages'] + out['warm_ups']
+    assert node['messages'] < node['estimates'] <= node['messages'] + node['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
-    assert echo['estimates'] == 0 and 500 <= two['estimates'] <= 500 + out['warm_ups']   # (and the warm-ups')
+    assert echo['estimates'] == 0 and 500 <= two['estimates'] <= 500 + two['warm_ups']   # (and the warm-ups')
     for r in (node, lean, profile, numpy, old):   # the node's samples per input wake-up, from its diagnostics
         assert r['per_wakeup'] >= 1.0, r['per_wakeup']
     assert echo['per_wakeup'] != echo['per_wakeup']   # nan: the echo does not say
@@ -102,12 +105,13 @@ def test_node_benchmark_smoke():
         c_two = out['c_echo two']
         assert c_echo['estimates'] == 0 and c_two['exit'] == 0
         assert c_two['sent'] == c_two['accounted'] == 500 and c_two['drops'] == 0
-        assert 500 <= c_two['estimates'] <= 500 + out['warm_ups']
+        assert c_echo['ready'] and c_two['ready'] and 500 <= c_two['estimates'] <= 500 + c_two['warm_ups']
         # with the C publisher and receiver: every input answered, in order, with the Python neighbours' results
         peers = out['c_peers']
         assert peers['sent'] == peers['messages'] == peers['accounted'] == peers['node_received'] == 500
         assert peers['drops'] == 0 and peers['per_wakeup'] >= 1.0 and peers['loops'] == out['status']
-        assert 500 <= peers['estimates'] <= 500 + out['warm_ups']   # the C receiver counts the warm-ups' too
+        assert peers['ready']   # (the C receiver says so too)
+        assert 500 <= peers['estimates'] <= 500 + peers['warm_ups']   # the C receiver counts the warm-ups' too
         assert peers['lags'] == [0] * 500   # each result carries the stamp its input was sent with
         assert peers['consistent'] == [500, 500] and peers['distinct_sets'] > 1
         assert 0 < peers['publisher_cpu_pct'] < 100 and peers['receiver_cpu_s'] > 0
