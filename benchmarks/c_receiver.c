@@ -11,7 +11,7 @@
  *   argv[1].estimates  the number of estimates taken;
  *   argv[1].cpu        its own CPU seconds (user + system) until it stopped receiving.
  * It writes argv[1].ready once it has a result (and an estimate, when it counts them): the
- * benchmark's warm-ups go on until then. 
+ * benchmark's warm-ups go on until then.
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
 #include "rcl_setup.h"
 #include <rmw/serialized_message.h>

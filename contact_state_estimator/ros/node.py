@@ -201,11 +201,13 @@ class _Snapshot:
     def rehearse(self, frame_id: str) -> None:
         """Run made-up samples through the single-sample path, publishing nothing and changing no state.
 
-        The tracker runs on a copy.  Called when built, and again once the
-        node is whole and its input thread is up, just before that thread
-        takes its first message (creating the node's entities and starting
-        the thread evict the warm caches).  Sets :attr:`messages`: the
-        made-up wrenches whose sets are not empty, all now cached.
+        The tracker runs on a copy.  Called when built, and again by the
+        node's rehearsal (``ContactStateEstimatorNode._rehearse``): at start,
+        once the node is whole and its input thread is up, just before that
+        thread takes its first message (creating the node's entities and
+        starting the thread evict the warm caches), and after every set, once
+        it is swapped in.  Sets :attr:`messages`: the made-up wrenches whose
+        sets are not empty, all now cached.
         """
         fusion = self.rehearsal().fusion
         messages = []
