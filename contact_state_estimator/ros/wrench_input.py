@@ -102,7 +102,7 @@ class WrenchInput:
         self.wakeups = 0
 
     def start(self, before_serving: Callable[[], None] | None = None) -> None:
-        """Start serving the subscription.
+        """Start serving the subscription; return once the thread holds its handles (or START_TIMEOUT passed).
 
         ``before_serving`` runs here, in the caller's thread, once the input
         thread is up and before it takes its first message: the last thing
@@ -113,8 +113,10 @@ class WrenchInput:
         _RUNNING.add(self)
         self._thread.start()
         try:
+            # Always wait until the thread holds its handles: a destruction asked after start() returns then
+            # waits for the thread (else the thread could find a handle already going, and end at once).
+            self._up.wait(START_TIMEOUT)
             if before_serving is not None:
-                self._up.wait(START_TIMEOUT)
                 before_serving()
         except BaseException:
             self.stop()
