@@ -32,7 +32,9 @@ from .timeline import Timeline
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
 #: Publish mode: the accepted speed factors (a factor of 1e-300 would sleep for ever).
 RATE_MIN, RATE_MAX = 1e-3, 1e3
-#: Publish mode: seconds to wait after a subscriber appears, for discovery to finish on its side.
+#: Publish mode: the default of ``--delay``, seconds to wait after a subscriber appears, for
+#: discovery to finish on its side (DDS matching is not symmetric: the subscriber may match this
+#: publisher later than this publisher matches it, and a volatile subscriber misses what came before).
 SETTLE = 0.5
 
 
@@ -185,10 +187,16 @@ def _pose_groups(bag_time: np.ndarray, feeder: _Poses) -> list[tuple[int, int]]:
     return list(zip(edges[:-1], edges[1:]))
 
 
-def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: TextIO) -> int:
-    """Republish the bag's messages on ``topic``, paced by log time (``rate`` None: no pacing)."""
+def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: TextIO,
+            delay: float = SETTLE) -> int:
+    """Republish the bag's messages on ``topic``, paced by log time (``rate`` None: no pacing).
+
+    Waits up to ``wait`` seconds for a subscriber and then ``delay`` seconds more; at the end, up
+    to ``wait`` seconds (at least 1) until every matched subscriber has acknowledged every message.
+    """
     from geometry_msgs.msg import WrenchStamped  # noqa: PLC0415
     import rclpy  # noqa: PLC0415 - only publish mode needs ROS
+    from rclpy.duration import Duration  # noqa: PLC0415
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
     from ..ros.messages import wrench_msg  # noqa: PLC0415
@@ -205,7 +213,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
         if pub.get_subscription_count() == 0:
             print(f'warning: nobody subscribes to {topic!r}; publishing anyway', file=out)
         else:
-            time.sleep(SETTLE)   # the subscriber may see this publisher a little later than we see it
+            time.sleep(delay)   # the subscriber may match this publisher later than we match it
         start_wall: float | None = None
         start_bag = 0
         for chunk in bag.chunks():
@@ -220,11 +228,15 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
                 pub.publish(wrench_msg(chunk.force[i], chunk.torque[i], chunk.frame_ids[i],
                                        int(chunk.sec[i]), int(chunk.nanosec[i])))
                 sent += 1
-        time.sleep(0.2)   # let the last messages leave
+        subscribers = pub.get_subscription_count()
+        acked = pub.wait_for_all_acked(Duration(seconds=max(wait, 1.0)))
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
     print(f'published {sent} messages from {bag.topic!r} on {topic!r}', file=out)
+    if not acked:
+        print(f'warning: not every subscriber ({subscribers}) acknowledged every message '
+              f'within {max(wait, 1.0):g} s', file=out)
     return 0
 
 
@@ -254,7 +266,11 @@ def build_parser() -> argparse.ArgumentParser:
     pace.add_argument('--rate', type=float, default=1.0,
                       help='publish speed factor (default 1: recorded pace)')
     pace.add_argument('--as-fast-as-possible', action='store_true', help='publish without pacing')
-    parser.add_argument('--wait', type=float, default=5.0, help='publish: seconds to wait for a subscriber')
+    parser.add_argument('--wait', type=float, default=5.0,
+                        help='publish: seconds to wait for a subscriber, and at the end for its acknowledgements')
+    parser.add_argument('--delay', type=float, default=SETTLE,
+                        help=f'publish: seconds to wait after a subscriber has appeared, before the first message, '
+                             f'so that it has matched this publisher too (default {SETTLE:g})')
     return parser
 
 
@@ -279,10 +295,12 @@ def run(args: argparse.Namespace) -> int:
                              f'got {args.rate:g}')
         if not (0 <= args.wait <= 3600):
             raise InputError(f'--wait must be between 0 and 3600 s, got {args.wait:g}')
+        if not (0 <= args.delay <= 3600):
+            raise InputError(f'--delay must be between 0 and 3600 s, got {args.delay:g}')
         check_topic(args.publish)
         with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
             return publish(bag, args.publish, None if args.as_fast_as_possible else args.rate, args.wait,
-                           sys.stdout)
+                           sys.stdout, delay=args.delay)
     values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
     if args.task:
         values['task_file'] = args.task

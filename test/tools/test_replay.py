@@ -128,8 +128,14 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
             Parameter(k, value=v) for k, v in overrides.items()])
         executor.add_node(node)
         probe = Probe(context, executor)
-        proc = subprocess.Popen([str(SCRIPT), str(bag), '--publish', 'wrench', '--wait', '20'],
+        # DDS matching is not symmetric: the replay may match the node's reader before that reader
+        # matches the replay (a volatile reader then misses the messages). The delay leaves time for
+        # it, and the test checks that it happened before the first message, by the node's own count
+        # of matched publishers (the probe's and the replay's).
+        proc = subprocess.Popen([str(SCRIPT), str(bag), '--publish', 'wrench', '--wait', '20', '--delay', '3'],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
+        matched = probe.spin_until(lambda: node._input.publisher_count >= 2, 20)
+        early = node.stats.received
         probe.spin_until(lambda: proc.poll() is not None and len(probe.results) >= len(expected), 30)
         out, _ = proc.communicate(timeout=30)
         probe.spin_until(lambda: len(probe.results) >= len(expected), 5)
@@ -138,7 +144,8 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
         executor.shutdown()
         rclpy.try_shutdown(context=context)
     assert proc.returncode == 0, out
-    assert f'published {len(rows)} messages' in out
+    assert matched and early == 0, ('the node did not match the replay before its first message', matched, early)
+    assert f'published {len(rows)} messages' in out and 'warning' not in out, out
     assert node.stats.received == len(rows)
     assert [list(r.compatible) for r in probe.results] == [e['compatible'] for e in expected]
     assert [list(r.minimal) for r in probe.results] == [e['minimal'] for e in expected]

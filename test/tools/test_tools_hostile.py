@@ -149,6 +149,7 @@ def test_replay_bad_plot_suffix_fails_before_the_replay(capsys, tmp_path, bag):
     (['--publish', '--rate', 'nan'], '--rate must be between'),
     (['--publish', '--rate', '1e300'], '--rate must be between'),
     (['--publish', '--wait', '-1'], '--wait must be between'),
+    (['--publish', '--delay', 'nan'], '--delay must be between'),
 ])
 def test_replay_publish_arguments(capsys, bag, args, message):
     fails_with(capsys, replay.main, [bag, *args], message)
