@@ -229,7 +229,10 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
                                        int(chunk.sec[i]), int(chunk.nanosec[i])))
                 sent += 1
         subscribers = pub.get_subscription_count()
-        acked = pub.wait_for_all_acked(Duration(seconds=max(wait, 1.0)))
+        ack_deadline = time.monotonic() + max(wait, 1.0)
+        acked = False   # in short waits, so that Ctrl-C still ends the tool at once
+        while not acked and time.monotonic() < ack_deadline:
+            acked = pub.wait_for_all_acked(Duration(seconds=0.1))
         node.destroy_node()
     finally:
         rclpy.try_shutdown()

@@ -202,6 +202,44 @@ def test_sigint_while_publishing_exits_130_without_a_traceback(bag):
     assert 'Traceback' not in err and 'KeyboardInterrupt' not in err, err
 
 
+FROZEN_SUBSCRIBER = """
+import os, signal, sys, time
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+rclpy.init()
+node = rclpy.create_node('frozen_subscriber')
+sub = node.create_subscription(WrenchStamped, 'wrench', lambda m: None,
+                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+print('ready', flush=True)
+while sub.get_publisher_count() == 0:
+    time.sleep(0.02)
+time.sleep(1.0)   # the replay has matched this reader too by now
+os.kill(os.getpid(), signal.SIGSTOP)   # alive for DDS, but never acknowledges
+"""
+
+
+@needs_scripts
+def test_replay_publish_warns_when_a_subscriber_does_not_acknowledge(bag, tmp_path):
+    env = {**os.environ, 'ROS_DOMAIN_ID': str((int(os.environ.get('ROS_DOMAIN_ID', '30')) + 120) % 230)}
+    script = tmp_path / 'frozen.py'
+    script.write_text(FROZEN_SUBSCRIBER)
+    subscriber = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert subscriber.stdout is not None and subscriber.stdout.readline().strip() == 'ready'
+        start = time.monotonic()
+        done = subprocess.run([str(BIN / 'contact_state_replay'), bag, '--publish', '--as-fast-as-possible',
+                               '--wait', '5', '--delay', '3'], capture_output=True, text=True, env=env, timeout=60)
+        took = time.monotonic() - start
+    finally:
+        subscriber.kill()
+        subscriber.wait(10)
+    assert done.returncode == 0, done
+    assert 'nobody subscribes' not in done.stdout, done.stdout
+    assert 'warning: not every subscriber (1) acknowledged every message within 5 s' in done.stdout, done.stdout
+    assert took >= 3 + 5 - 0.5   # the delay, then the whole wait for acknowledgements
+
+
 def test_replay_corrupt_bag_exit_2_then_accepted_with_a_warning(capsys, tmp_path):
     import sqlite3
     rows = [(10**9 + i * 10**7, 'block', (0, 3, 0), (0, 0, 0.12)) for i in range(20)]
