@@ -92,6 +92,17 @@ def _cpu_seconds(stat: str) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def _ended(proc: subprocess.Popen[Any], timeout: float) -> bool:
+    """Wait up to ``timeout`` s for ``proc`` to end; kill it if it does not.  True: it ended by itself."""
+    try:
+        proc.wait(timeout=timeout)
+        return True
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        return False
+
+
 def _proc_stats(pid: int) -> tuple[float, float]:
     """(CPU seconds used, RSS MiB) of a process, from /proc."""
     cpu = _cpu_seconds(Path(f'/proc/{pid}/stat').read_text())
@@ -640,14 +651,14 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             except subprocess.TimeoutExpired:
                 driver.kill()
                 driver.wait()
-        receiver_proc.wait(timeout=120)
-        if setter is not None:
-            setter.wait(timeout=120)
+        # Every child ends here, whatever went wrong above (a receiver that never goes idle, for example one
+        # that hears another run's node in the same domain, is killed rather than left running).
+        stuck = [name for name, proc in (('receiver', receiver_proc), ('parameter setter', setter))
+                 if proc is not None and not _ended(proc, 120)]
         node_proc.send_signal(signal.SIGINT)
-        try:
-            node_proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            node_proc.kill()
+        _ended(node_proc, 10)
+        if stuck:
+            raise RuntimeError(f'the {" and the ".join(stuck)} did not end within 120 s after the run')
     data = np.load(out)
     blob = Path(str(out) + '.sets').read_bytes()
     sets, k = [], 0
