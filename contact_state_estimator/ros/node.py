@@ -101,6 +101,12 @@ MARKERS_TOPIC = '~/markers'
 MARKER_PERIOD = 0.1
 DIAGNOSTICS_TOPIC = '/diagnostics'
 TASK_TOPIC = '~/task'
+#: Hidden topics on which the rehearsals publish some of their made-up messages, so that the publication
+#: path of rcl and Fast DDS is warm for the first real result (its first run costs 15-70 us against 3-10
+#: for the next, whichever writer runs it).  Nothing else is ever published on them.
+REHEARSAL_TOPICS = ('~/_rehearsal/contact_situations', '~/_rehearsal/contact_estimate')
+#: How many of the rehearsal's made-up messages of each type it publishes on those topics.
+REHEARSAL_PUBLICATIONS = 3
 TARE_SERVICE = '~/tare'
 CLASSIFY_SERVICE = '~/classify'
 #: Wake-ups that bring at most this many messages take the single-sample path, one by one; larger ones are
@@ -282,6 +288,8 @@ class ContactStateEstimatorNode(Node):
         #: The result publishers' rcl handles: the input thread publishes pre-serialized bytes on them directly
         #: (``publish_raw``), and holds them in use while it runs (wrench_input), as rclpy's publish() would per call.
         self._output_raw, self._estimate_raw = self._output.handle, self._estimate_pub.handle
+        self._rehearsal_pubs = (self.create_publisher(ContactSituations, REHEARSAL_TOPICS[0], OUTPUT_QOS),
+                                self.create_publisher(ContactEstimate, REHEARSAL_TOPICS[1], OUTPUT_QOS))
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
                                   sensor_qos(int(values['input_queue_depth'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle,
@@ -301,18 +309,25 @@ class ContactStateEstimatorNode(Node):
         stand-in is an uninitialised instance of this class that holds only
         what :meth:`_one` uses: a copy of the snapshot
         (:meth:`_Snapshot.rehearsal`), throwaway statistics, and lists in place
-        of the publishers.  So nothing is published and this node's state is
-        not touched, and it may run beside the wrench thread: it only reads
-        what they share, since :meth:`_Snapshot.rehearse` has cached its sets.
+        of the publishers.  So nothing is published on the node's topics and
+        this node's state is not touched, and it may run beside the wrench
+        thread: it only reads what they share, since :meth:`_Snapshot.rehearse`
+        has cached its sets.  The last few of those made-up messages are then
+        published on the hidden :data:`REHEARSAL_TOPICS`, to warm the
+        publication path (rcl, Fast DDS) that the real results share.
         A failure is logged and the node goes on without the warm-up.
         """
         try:   # (the snapshot's rehearsal has run once already, when it was built: a failure there is raised)
             snapshot.rehearse(frame_id)
             stand_in = object.__new__(type(self))
+            sends: tuple[list[bytes], list[bytes]] = ([], [])
             vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
-                                  _to_situations=True, _to_estimate=True, _wake_up_sends=([], []), _last_warning={})
+                                  _to_situations=True, _to_estimate=True, _wake_up_sends=sends, _last_warning={})
             for message in snapshot.messages * REHEARSAL_ROUNDS:
                 stand_in._one(message)
+            for publisher, sent in zip(self._rehearsal_pubs, sends):
+                for message in sent[-REHEARSAL_PUBLICATIONS:]:
+                    publisher.publish(message)
         except Exception as exc:  # noqa: BLE001 - a warm-up only: never a reason to stop or to refuse a set
             self.get_logger().warning(f'the rehearsal of the single-sample path failed (going on without): {exc!r}')
 

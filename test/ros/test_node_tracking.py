@@ -225,11 +225,26 @@ def test_the_rehearsals_run_the_node_path_on_a_stand_in_and_leave_no_trace(ros, 
     assert result.samples == 1 and node.stats.received == 1 and node.stats.published == 1
     belief = tracker.belief.copy()
     calls.clear()
+    # the hidden rehearsal topics carry the last few made-up messages of each type (and only those)
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from contact_state_msgs.msg import ContactEstimate, ContactSituations
+    rehearsed: dict[str, list] = {'situations': [], 'estimates': []}
+    for kept, topic, kind_type in zip(rehearsed.values(), node_module.REHEARSAL_TOPICS,
+                                      (ContactSituations, ContactEstimate)):
+        probe.node.create_subscription(kind_type, f'{node.get_fully_qualified_name()}/{topic[2:]}', kept.append,
+                                       QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    assert probe.spin_until(lambda: all(p.get_subscription_count() == 1 for p in node._rehearsal_pubs))
     assert node.set_parameters([Parameter('epsilon.tau', value=EPS['epsilon.tau'] * 2)])[0].successful
     assert len(calls) >= 2 * node_module.REHEARSAL_ROUNDS and on_stand_ins(calls)   # a set rehearses too
     assert np.array_equal(node._snapshot.fusion.tracker.belief, belief) and node.stats.received == 1
+    per_set = node_module.REHEARSAL_PUBLICATIONS
+    assert probe.spin_until(lambda: all(len(kept) >= per_set for kept in rehearsed.values()), 5)
     probe.spin_until(lambda: False, 0.3)
-    assert len(probe.results) == 1
+    assert [len(kept) for kept in rehearsed.values()] == [per_set, per_set]
+    assert all(m.header.frame_id == node.config.frame_id and m.task == 'block_in_corner'
+               for kept in rehearsed.values() for m in kept)
+    assert len(probe.results) == 1 and len(probe.estimates) == 1   # nothing more on the node's own topics
 
 
 def test_a_failing_rehearsal_is_logged_and_the_node_goes_on(ros, monkeypatch):
