@@ -112,6 +112,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('input_queue_depth', 1000, 'Depth of the wrench subscription queue: it must hold the '
                   'samples that arrive while the node is descheduled (7 kHz x 100 ms = 700)', '',
                   1, 100_000, read_only=True),
+    ParameterSpec('input.reliable', False, 'Subscribe to wrench as reliable instead of best effort: from a '
+                  'reliable publisher (contact_state_replay --publish, a bag player) nothing is then lost, '
+                  'but a best-effort publisher (many drivers) no longer connects', read_only=True),
     ParameterSpec('realtime.cpu_wakeup_latency_us', -1, 'Longest wake-up from idle the CPUs may take while '
                   'the node runs, asked of the kernel (PM QoS: /dev/cpu_dma_latency, which needs write '
                   'access). 0 keeps idle CPUs polling: the fastest wake-ups, at the cost of power on every '

@@ -78,10 +78,13 @@ NODE_NAME = 'contact_state_estimator'
 WARNING_PERIOD = 1.0
 #: qos_profile_sensor_data (best effort, volatile) with a deeper queue, so that bursts at
 #: kHz rates are not dropped; best effort still connects to reliable and best-effort publishers.
-def sensor_qos(depth: int) -> QoSProfile:
-    """qos_profile_sensor_data with a queue of ``depth`` (parameter ``input_queue_depth``)."""
+def sensor_qos(depth: int, reliable: bool = False) -> QoSProfile:
+    """qos_profile_sensor_data with a queue of ``depth`` (parameter ``input_queue_depth``).
+
+    With ``reliable`` (parameter ``input.reliable``) it is reliable instead of best effort.
+    """
     return QoSProfile(history=qos_profile_sensor_data.history, depth=depth,
-                      reliability=qos_profile_sensor_data.reliability,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else qos_profile_sensor_data.reliability,
                       durability=qos_profile_sensor_data.durability)
 
 
@@ -291,7 +294,7 @@ class ContactStateEstimatorNode(Node):
         self._rehearsal_pubs = (self.create_publisher(ContactSituations, REHEARSAL_TOPICS[0], OUTPUT_QOS),
                                 self.create_publisher(ContactEstimate, REHEARSAL_TOPICS[1], OUTPUT_QOS))
         self._input = WrenchInput(self, WrenchStamped, INPUT_TOPIC,
-                                  sensor_qos(int(values['input_queue_depth'])),
+                                  sensor_qos(int(values['input_queue_depth']), bool(values['input.reliable'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle,
                                   hold=(self._output_raw, self._estimate_raw))
         self.get_logger().info(self._describe('started with'))

@@ -370,6 +370,19 @@ def test_bad_start_value_raises_with_the_reason(ros):
             Parameter('task_file', value=TASK), Parameter('plane', value='xyz')])
 
 
+@pytest.mark.parametrize('reliable', [False, True])
+def test_input_reliable_chooses_the_wrench_subscriptions_reliability_and_is_read_only(ros, reliable):
+    from rclpy.qos import ReliabilityPolicy
+    node, probe = start(ros, **{'input.reliable': reliable})
+    (info,) = probe.node.get_subscriptions_info_by_topic('/wrench')
+    expected = ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT
+    assert info.qos_profile.reliability == expected   # (the graph does not carry the depth)
+    (result,) = node.set_parameters([Parameter('input.reliable', value=not reliable)])
+    assert not result.successful and 'read-only' in result.reason
+    assert node.get_parameter('input.reliable').value is reliable
+    assert len(send(node, probe, [wrench_msg(*PUSH, 'block')])) == 1   # the probe's reliable publisher connects
+
+
 def test_malformed_messages_are_counted_and_the_node_lives_on(ros):
     from rclpy.serialization import serialize_message
     node, probe = start(ros)

@@ -122,16 +122,17 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     try:
+        # A reliable input: the default, best effort, may lose a message (it did, 1 of 18, in CI).
         overrides = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2],
-                     **SENSOR, 'frame_id': 'block'}
+                     **SENSOR, 'frame_id': 'block', 'input.reliable': True}
         node = ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in overrides.items()])
         executor.add_node(node)
         probe = Probe(context, executor)
         # DDS matching is not symmetric: the replay may match the node's reader before that reader
-        # matches the replay (a volatile reader then misses the messages). The delay leaves time for
-        # it, and the test checks that it happened before the first message, by the node's own count
-        # of matched publishers (the probe's and the replay's).
+        # matches the replay (a volatile reader then misses the messages, reliable or not). The delay
+        # leaves time for it, and the test checks that it happened before the first message, by the
+        # node's own count of matched publishers (the probe's and the replay's).
         proc = subprocess.Popen([str(SCRIPT), str(bag), '--publish', 'wrench', '--wait', '20', '--delay', '3'],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=os.environ.copy())
         matched = probe.spin_until(lambda: node._input.publisher_count >= 2, 20)
