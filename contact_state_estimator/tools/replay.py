@@ -36,6 +36,8 @@ RATE_MIN, RATE_MAX = 1e-3, 1e3
 #: discovery to finish on its side (DDS matching is not symmetric: the subscriber may match this
 #: publisher later than this publisher matches it, and a volatile subscriber misses what came before).
 SETTLE = 0.5
+#: Publish mode: seconds to stay after the last message before the wait for acknowledgements.
+LINGER = 0.2
 
 
 @dataclass
@@ -229,6 +231,10 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
                                        int(chunk.sec[i]), int(chunk.nanosec[i])))
                 sent += 1
         subscribers = pub.get_subscription_count()
+        # A best-effort subscriber acknowledges nothing, so the wait below ends at once for it: the
+        # last messages may still be on their way out, and leaving now loses them (the last one was lost
+        # in 9 of 15 runs without this pause).
+        time.sleep(LINGER)
         ack_deadline = time.monotonic() + max(wait, 1.0)
         acked = False   # in short waits, so that Ctrl-C still ends the tool at once
         while not acked and time.monotonic() < ack_deadline:

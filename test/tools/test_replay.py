@@ -122,9 +122,10 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     try:
-        # A reliable input: the default, best effort, may lose a message (it did, 1 of 18, in CI).
+        # The node's default input, best effort: it acknowledges nothing, so the replay must stay long
+        # enough for its last message to leave (it lost that one when it left at once).
         overrides = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2],
-                     **SENSOR, 'frame_id': 'block', 'input.reliable': True}
+                     **SENSOR, 'frame_id': 'block'}
         node = ContactStateEstimatorNode(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in overrides.items()])
         executor.add_node(node)
