@@ -193,8 +193,9 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
             delay: float = SETTLE) -> int:
     """Republish the bag's messages on ``topic``, paced by log time (``rate`` None: no pacing).
 
-    Waits up to ``wait`` seconds for a subscriber and then ``delay`` seconds more; at the end, up
-    to ``wait`` seconds (at least 1) until every matched subscriber has acknowledged every message.
+    Waits up to ``wait`` seconds for a subscriber and then ``delay`` seconds more; at the end,
+    :data:`LINGER` seconds, then up to ``wait`` seconds (at least 1) until every reliable subscriber
+    has acknowledged every message.
     """
     from geometry_msgs.msg import WrenchStamped  # noqa: PLC0415
     import rclpy  # noqa: PLC0415 - only publish mode needs ROS
@@ -235,7 +236,8 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
         # last messages may still be on their way out, and leaving now loses them (the last one was lost
         # in 9 of 15 runs without this pause).
         time.sleep(LINGER)
-        ack_deadline = time.monotonic() + max(wait, 1.0)
+        ack_wait = max(wait, 1.0)
+        ack_deadline = time.monotonic() + ack_wait
         acked = False   # in short waits, so that Ctrl-C still ends the tool at once
         while not acked and time.monotonic() < ack_deadline:
             acked = pub.wait_for_all_acked(Duration(seconds=0.1))
@@ -245,7 +247,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
     print(f'published {sent} messages from {bag.topic!r} on {topic!r}', file=out)
     if not acked:
         print(f'warning: not every subscriber ({subscribers}) acknowledged every message '
-              f'within {max(wait, 1.0):g} s', file=out)
+              f'within {ack_wait:g} s', file=out)
     return 0
 
 
