@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import os
 import threading
+from types import FunctionType
 from typing import Any, Callable
 
 from . import inner_loops as _source
@@ -32,6 +33,7 @@ class Loops:
 
     separating_axis_flags: Callable[..., Any]
     tracker_step: Callable[..., Any]
+    sample_step: Callable[..., Any]
     version: str   #: numba's
 
 
@@ -39,7 +41,7 @@ _lock = threading.Lock()
 _loaded: tuple[Loops | None, str] | None = None   #: (loops or None, what is in use and why)
 
 
-def _signatures(numba: Any) -> tuple[Any, Any]:
+def _signatures(numba: Any) -> tuple[Any, Any, Any]:
     types = numba.types
     f8_1d = types.Array(types.float64, 1, 'C', readonly=True)
     f8_2d = types.Array(types.float64, 2, 'C', readonly=True)
@@ -50,7 +52,21 @@ def _signatures(numba: Any) -> tuple[Any, Any]:
     step = types.Tuple((types.int64, types.Array(types.float64, 1, 'C')))(
         f8_1d, f8_2d, f8_1d, f8_1d, b1_1d, types.float64, types.float64, types.float64, types.float64,
         types.float64)
-    return flags, step
+    one = types.Tuple((types.Array(types.boolean, 1, 'C'), types.Array(types.boolean, 1, 'C'), types.int64,
+                       types.Array(types.float64, 1, 'C')))(
+        f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, types.float64, types.float64, types.float64,
+        types.boolean, b1_1d, types.boolean,
+        f8_1d, f8_2d, f8_1d, f8_1d, types.float64, types.float64, types.float64, types.float64, types.float64)
+    return flags, step, one
+
+
+def _calling(function: Any, **compiled: Any) -> Any:
+    """``function`` with the names in ``compiled`` bound to those compiled functions (numba calls only those)."""
+    names = {**function.__globals__, **compiled}
+    twin = FunctionType(function.__code__, names, function.__name__, function.__defaults__,
+                              function.__closure__)
+    twin.__qualname__, twin.__module__, twin.__doc__ = function.__qualname__, function.__module__, function.__doc__
+    return twin
 
 
 def _compile(numba: Any, function: Any, signature: Any) -> Any:
@@ -68,9 +84,11 @@ def _load() -> tuple[Loops | None, str]:
     except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version
         return None, f'numpy (numba not available: {exc})'
     try:
-        flags, step = _signatures(numba)
-        loaded = Loops(_compile(numba, _source.separating_axis_flags, flags),
-                       _compile(numba, _source.tracker_step, step), str(numba.__version__))
+        flags, step, one = _signatures(numba)
+        flags_loop = _compile(numba, _source.separating_axis_flags, flags)
+        step_loop = _compile(numba, _source.tracker_step, step)
+        both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
+        loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__))
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
     return loaded, f'compiled (numba {loaded.version})'

@@ -12,6 +12,8 @@ numba is missing.
   piece is missed when one of its axes separates; a target is compatible
   when a piece below it is not missed.
 - :func:`tracker_step`: :meth:`Tracker.step`'s prediction and update.
+- :func:`sample_step`: both for one sample, with the pose's flags between
+  them: what the node does per message when it tracks, in one call.
 """
 
 from __future__ import annotations
@@ -86,3 +88,27 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, p
         if posterior[j] >= largest * (1.0 - tie):
             return j, posterior
     return 0, posterior   # (not reached: the largest itself qualifies)
+
+
+def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.ndarray,
+                target_start: np.ndarray, target_pieces: np.ndarray, x: float, y: float, z: float,
+                everything: bool, pose: np.ndarray, use_pose: bool,
+                belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
+                dt: float, stay: float, leak: float, underflow: float,
+                tie: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """(compatible, fused, estimate, posterior) of the sample ``(x, y, z)``.
+
+    ``compatible`` is :func:`separating_axis_flags`, or all True when
+    ``everything`` (the box holds the zero wrench); ``fused`` is that, and
+    ``pose`` where ``use_pose``; then :func:`tracker_step` on ``fused``.
+    """
+    if everything:
+        compatible = np.ones(len(target_start) - 1, dtype=np.bool_)
+    else:
+        compatible = separating_axis_flags(augmented, piece_start, piece_axes, target_start, target_pieces, x, y, z)
+    fused = compatible.copy()
+    if use_pose:
+        for j in range(fused.shape[0]):
+            fused[j] = compatible[j] and pose[j]
+    estimate, posterior = tracker_step(belief, move, per_second, prior, fused, dt, stay, leak, underflow, tie)
+    return compatible, fused, estimate, posterior

@@ -103,6 +103,21 @@ class SeparatingAxisKernel:
         x, y, z = g.tolist()
         return self.evaluate_xyz(x, y, z, eps)
 
+    def compiled_arrays(self, eps: FloatArray) -> tuple[np.ndarray, ...] | None:
+        """``(augmented, *csr)`` for ``eps``: the compiled test's first five arguments; None if not compiled.
+
+        See :func:`compiled.inner_loops.separating_axis_flags`.
+        """
+        if not self._loops_checked:
+            self._load_loops()
+        if self.loops is None:
+            return None
+        return (self._augmented_for(eps), *self._csr)
+
+    def _augmented_for(self, eps: FloatArray) -> FloatArray:
+        """``[axes | |axes|.e]`` (axes, 4), C-ordered."""
+        return np.ascontiguousarray(np.c_[self.axes, np.abs(self.axes) @ np.asarray(eps, dtype=np.float64)])
+
     def evaluate_xyz(self, x: float, y: float, z: float, eps: FloatArray) -> BoolArray:
         """:meth:`evaluate_one` of the sample ``(x, y, z)`` given as floats.
 
@@ -114,7 +129,7 @@ class SeparatingAxisKernel:
         """
         e = eps.tolist()
         if e != self._one_eps:
-            self._augmented = np.c_[self.axes, np.abs(self.axes) @ np.asarray(eps, dtype=np.float64)]
+            self._augmented = self._augmented_for(eps)
             self._one_eps = e
         if abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]:
             return self._everything   # the box holds the zero wrench: every situation

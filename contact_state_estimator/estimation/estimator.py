@@ -260,11 +260,22 @@ class Estimator:
         The node's path when a wake-up brings one or two messages: plain
         floats where numpy would cost more than the arithmetic.
         """
+        status, x, y, z, wrench, uninformative = self.in_plane(values, frame_id)
+        if status != OK:
+            return Sample(status)
+        return self.finish(wrench, self.view.flags_xyz(x, y, z, self.eps), uninformative)
+
+    def in_plane(self, values: Sequence[float],
+                 frame_id: str) -> tuple[int, float, float, float, tuple[float, float, float], bool]:
+        """:meth:`sample`'s first half: (status, x, y, z in the sensor's plane, the task-frame wrench, uninformative).
+
+        Bias removed, plane and sign applied; the rest is NaN unless the status is OK.
+        """
         if self.config.frame_id and frame_id != self.config.frame_id:
-            return Sample(FRAME_MISMATCH)
+            return FRAME_MISMATCH, math.nan, math.nan, math.nan, _NO_WRENCH, False
         if not math.isfinite(values[0] + values[1] + values[2] + values[3] + values[4] + values[5]):
             if not all(math.isfinite(v) for v in values):   # (a finite sum can overflow: then look closer)
-                return Sample(NON_FINITE)
+                return NON_FINITE, math.nan, math.nan, math.nan, _NO_WRENCH, False
         a, b, n, sign = self._pick
         bias = self._bias_six
         x = sign * (values[a] - bias[a])
@@ -273,10 +284,12 @@ class Estimator:
         t00, t01, t02, t10, t11, t12, t20, t21, t22 = self._to_task_flat
         wrench = (x * t00 + y * t10 + z * t20, x * t01 + y * t11 + z * t21, x * t02 + y * t12 + z * t22)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):   # overflow in the plane
-            return Sample(NON_FINITE)
+            return NON_FINITE, math.nan, math.nan, math.nan, _NO_WRENCH, False
         e = self._eps_list
-        uninformative = abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]
-        compatible = self.view.flags_xyz(x, y, z, self.eps)
+        return OK, x, y, z, wrench, abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]
+
+    def finish(self, wrench: tuple[float, float, float], compatible: BoolArray, uninformative: bool) -> Sample:
+        """:meth:`sample`'s second half, from the sample's compatible flags: its minimal set (cached)."""
         key = compatible.tobytes()
         minimal = self._minimal_of.get(key)
         if minimal is None:
@@ -284,6 +297,9 @@ class Estimator:
             if len(self._minimal_of) < MINIMAL_CACHE:
                 self._minimal_of[key] = minimal
         return Sample(OK, wrench, compatible, minimal, uninformative, key)
+
+
+_NO_WRENCH = (math.nan, math.nan, math.nan)
 
 
 class Sample(NamedTuple):

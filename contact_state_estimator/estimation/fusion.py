@@ -90,6 +90,8 @@ class Fusion:
     def set_pose(self, pose: PlanarPose, stamp: float) -> None:
         """A measured pose (header stamp ``stamp``, s): solved (cached per cell), then used by later samples."""
         flags = self.configuration.compatible(pose) if self.configuration is not None else None
+        if flags is not None:
+            flags = np.ascontiguousarray(flags, dtype=np.bool_)   # (as the compiled sample step takes them)
         self._latest = (flags, stamp)
         self.poses += 1
 
@@ -118,27 +120,35 @@ class Fusion:
 
         Returns (fused (S,), configuration used, note, estimate index or -1, time in estimate).
         """
+        flags, note = self.pose_flags(stamp)
+        used = flags is not None
+        fused = compatible & flags if flags is not None else compatible
+        tracker = self.tracker_to_step()
+        if tracker is None:
+            return fused, used, note, -1, 0.0
+        estimate = tracker.step(fused, stamp)
+        return fused, used, note, estimate, tracker.time_in_estimate(stamp)
+
+    def pose_flags(self, stamp: float) -> tuple[BoolArray | None, str]:
+        """(the configuration-compatible flags to use for a sample at ``stamp``, or None; the note, '' if used)."""
         latest = self._latest
         if self.configuration is None:
-            fused, used, note = compatible, False, NO_GEOMETRY
-        elif latest is None:
-            fused, used, note = compatible, False, NO_POSE
-        else:
-            flags, pose_stamp = latest
-            age = stamp - pose_stamp
-            if -self.settings.pose_timeout <= age <= self.settings.pose_timeout and flags is not None:
-                fused, used, note = compatible & flags, True, ''
-            else:
-                fused, used = compatible, False
-                note = (f'latest pose is {age:.3g} s from the sample (pose_timeout '
-                        f'{self.settings.pose_timeout:g} s): configuration not used')
-        if self.tracker is None:
-            return fused, used, note, -1, 0.0
-        if self._reset:
+            return None, NO_GEOMETRY
+        if latest is None:
+            return None, NO_POSE
+        flags, pose_stamp = latest
+        age = stamp - pose_stamp
+        if -self.settings.pose_timeout <= age <= self.settings.pose_timeout and flags is not None:
+            return flags, ''
+        return None, (f'latest pose is {age:.3g} s from the sample (pose_timeout '
+                      f'{self.settings.pose_timeout:g} s): configuration not used')
+
+    def tracker_to_step(self) -> Tracker | None:
+        """The tracker, restarted from its prior first if a reset was asked; None without one."""
+        if self.tracker is not None and self._reset:
             self._reset = False
             self.tracker.reset()
-        estimate = self.tracker.step(fused, stamp)
-        return fused, used, note, estimate, self.tracker.time_in_estimate(stamp)
+        return self.tracker
 
     def update(self, compatible: BoolArray, stamps: FloatArray) -> Fused:
         """The classified samples of a batch, in order: ``compatible`` (N, S) and their stamps (N,)."""

@@ -126,41 +126,55 @@ class Tracker:
     def step(self, fused: BoolArray | Sequence[bool], stamp: float) -> int:
         """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate's index."""
         belief = self.belief
+        dt, stay = self.advance(stamp)
+        if self.loops is not None:   # the same arithmetic in one compiled call
+            estimate, posterior = self.loops.tracker_step(
+                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(fused, dtype=np.bool_), dt,
+                stay, self.settings.leak, UNDERFLOW, TIE)
+            return self.settle(int(estimate), posterior, stamp)
+        if dt > 0.0:
+            predicted = belief @ self._move
+            predicted *= 1.0 - stay
+            predicted += stay * belief
+        else:
+            predicted = belief
+        weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
+        likelihood = np.where(fused, weight, weight * self.settings.leak)
+        posterior = likelihood * predicted
+        total = float(posterior.sum())
+        if not total > UNDERFLOW:
+            posterior = self.prior * likelihood
+            total = float(posterior.sum())
+        posterior /= total
+        return self.settle(most_probable(posterior), posterior, stamp)
+
+    def advance(self, stamp: float) -> tuple[float, float]:
+        """Start the step to ``stamp``: (dt, the weight of staying), the stamp kept.
+
+        Steps carry dt forward: ``stay * belief + (1 - stay) * belief @ move``,
+        with no matrix per step length (sensor stamps jitter, so step lengths
+        rarely repeat).  The first step only updates (dt 0).
+        """
         if self.last_stamp is None:
             self.changed_at = stamp
             dt = 0.0
         else:
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
         self.last_stamp = stamp
-        # Carried dt forward: stay * belief + (1 - stay) * belief @ move, with no matrix per step
-        # length (sensor stamps jitter, so step lengths rarely repeat).  The first step only updates.
-        stay = math.exp(-dt / self.settings.mean_dwell)
-        if self.loops is not None:   # the same arithmetic in one compiled call
-            estimate, self.belief = self.loops.tracker_step(
-                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(fused, dtype=np.bool_), dt,
-                stay, self.settings.leak, UNDERFLOW, TIE)
-            estimate = int(estimate)
-        else:
-            if dt > 0.0:
-                predicted = belief @ self._move
-                predicted *= 1.0 - stay
-                predicted += stay * belief
-            else:
-                predicted = belief
-            weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
-            likelihood = np.where(fused, weight, weight * self.settings.leak)
-            posterior = likelihood * predicted
-            total = float(posterior.sum())
-            if not total > UNDERFLOW:
-                posterior = self.prior * likelihood
-                total = float(posterior.sum())
-            posterior /= total
-            self.belief = posterior
-            estimate = most_probable(posterior)
+        return dt, math.exp(-dt / self.settings.mean_dwell)
+
+    def settle(self, estimate: int, posterior: FloatArray, stamp: float) -> int:
+        """End the step begun by :meth:`advance` with its ``posterior`` and ``estimate``; return the estimate."""
+        self.belief = posterior
         if estimate != self.estimate:
             self.estimate = estimate
             self.changed_at = stamp
         return estimate
+
+    @property
+    def model(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(move, per_second, prior): the arrays :func:`compiled.inner_loops.tracker_step` takes."""
+        return self._move, self._per_second, self.prior
 
     @property
     def probability(self) -> float:

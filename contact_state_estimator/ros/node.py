@@ -20,7 +20,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -46,6 +46,7 @@ from ..estimation.estimator import (
     Classified,
     Estimator,
     EstimatorConfig,
+    Sample,
     build_config,
     checked_epsilon,
 )
@@ -53,6 +54,7 @@ from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
 from ..estimation.poses import planar_pose
+from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
 from ..estimation.statistics import Statistics
 from ..estimation.tare import TareCollector, TareError
@@ -151,6 +153,8 @@ class _Snapshot:
     fusion: Fusion
     estimates: EstimateEncoder
     view: SceneView | None = None   #: the live picture's shapes, when markers.enabled
+    #: The single-sample path's classification and tracker step in one compiled call (None: two calls).
+    step: SampleStep | None = None
     #: on_change: the run's latest unpublished result, without ``samples``, and its estimate.  Kept
     #: as what encodes them: a run's inputs are encoded only if the run's result is published.
     held: Callable[[], bytes] | None = None
@@ -195,9 +199,20 @@ class _Snapshot:
         snapshot = cls(estimator, encoder,
                        OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                     float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
-                       fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None)
+                       fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None,
+                       SampleStep.of(estimator, fusion))
         snapshot.rehearse(config.frame_id)
         return snapshot
+
+    def sample(self, values: Sequence[float], frame_id: str, fusion: Fusion,
+               stamp: float) -> tuple[Sample, Tracked | None]:
+        """One sample classified, and tracked by ``fusion`` if it tracks and the compiled step is in use.
+
+        Without the compiled step the second is None, and the caller runs ``fusion.update_one``.
+        """
+        if self.step is not None:
+            return self.step.run(values, frame_id, fusion, stamp)
+        return self.estimator.sample(values, frame_id), None
 
     def rehearsal(self) -> _Snapshot:
         """A copy to run made-up samples through: its own tracker state and output policy, the same caches."""
@@ -223,7 +238,7 @@ class _Snapshot:
         for k, values in enumerate(REHEARSAL_WRENCHES * 2):
             data = encode_wrench(0, 0, frame_id, values)
             _, _, frame, six = decode_wrench(data)
-            s = self.estimator.sample(six, frame)
+            s, tracked = self.sample(six, frame, fusion, k * 1e-3)
             if s.compatible is None or s.minimal is None:
                 continue
             if b'\x01' in s.key and k < len(REHEARSAL_WRENCHES):   # a non-empty set: nothing is warned about
@@ -235,7 +250,8 @@ class _Snapshot:
                                        np.flatnonzero(minimal).tolist(), s.uninformative, s.wrench)
             _ = s.key
             if fusion.tracker is not None:
-                fused, used, note, estimate, time_in = fusion.update_one(s.compatible, k * 1e-3)
+                fused, used, note, estimate, time_in = (tracked if tracked is not None
+                                                        else fusion.update_one(s.compatible, k * 1e-3))
                 _ = fused.tobytes() + estimate.to_bytes(4, 'little')
                 belief = fusion.tracker.belief
                 self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
@@ -579,7 +595,7 @@ class ContactStateEstimatorNode(Node):
             return
         snapshot = self._snapshot
         start = time.perf_counter()
-        s = snapshot.estimator.sample(six, frame)
+        s, tracked = snapshot.sample(six, frame, snapshot.fusion, sec + nanosec * 1e-9)   # (tracked too, if it can)
         ok = s.status == OK
         compatible = s.compatible if ok else None
         empty = ok and b'\x01' not in s.key   # (the set's bytes: any() costs 13 us when cold)
@@ -600,7 +616,8 @@ class ContactStateEstimatorNode(Node):
         if snapshot.every_sample:   # the result does not wait for the tracker: published first
             self._send_situations(situations() if self._to_situations else None, 1)
         if tracking:
-            fused, used, note, estimate, time_in = snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9)
+            fused, used, note, estimate, time_in = (tracked if tracked is not None
+                                                    else snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9))
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
 
         def estimated() -> bytes:

@@ -228,6 +228,12 @@ class Task:
         assert isinstance(kernel, SeparatingAxisKernel)
         return kernel.evaluate_xyz(x, y, z, eps)
 
+    def compiled_arrays(self, eps: FloatArray) -> tuple[np.ndarray, ...] | None:
+        """The compiled single-sample test's arrays for ``eps`` (:meth:`SeparatingAxisKernel.compiled_arrays`)."""
+        kernel = self._kernel(None)
+        assert isinstance(kernel, SeparatingAxisKernel)
+        return kernel.compiled_arrays(eps)
+
     def flags(self, rows: FloatArray, eps: FloatArray) -> BoolArray:
         """``classify_batch`` without input checks, for callers that validated already.
 

@@ -104,7 +104,8 @@ def _pair(task, settings):
     numpy_tracker, compiled_tracker = Tracker(task, settings), Tracker(task, settings)
     numpy_tracker.loops = None
     if compiled_tracker.loops is None:   # no numba: the loop's source, run as Python
-        compiled_tracker.loops = compiled.Loops(source.separating_axis_flags, source.tracker_step, 'python')
+        compiled_tracker.loops = compiled.Loops(source.separating_axis_flags, source.tracker_step, source.sample_step,
+                                                'python')
     return numpy_tracker, compiled_tracker
 
 
@@ -130,3 +131,37 @@ def test_the_step_gives_the_numpy_filter(leak):
         np.testing.assert_allclose(b.belief, a.belief, rtol=1e-12, atol=1e-300)
         assert a.changed_at == b.changed_at and a.last_stamp == b.last_stamp
     assert a.time_in_estimate(stamp) == b.time_in_estimate(stamp)
+
+
+def test_the_sample_step_is_the_flags_the_pose_and_the_step():
+    """sample_step, as Python and compiled where numba is: the flags (all True when the box holds zero),
+    and-ed with the pose's where it is used, then the tracker step; exactly as the two loops one after the other."""
+    rng = np.random.default_rng(17)
+    task = load_task(CORNER)
+    kernel = task._kernel(None)
+    tracker = Tracker(task, TrackingSettings(mean_dwell=0.05))
+    move, per_second, prior = tracker.model
+    eps = np.array([0.0625, 0.0625, 0.002])
+    arrays = (kernel._augmented_for(eps), *kernel.index_arrays())
+    loops = compiled.loops()
+    ways = [source.sample_step] + ([loops.sample_step] if loops is not None else [])
+    belief = prior.copy()
+    n = len(prior)
+    for k in range(300):
+        x, y, z = rng.normal(0.0, (3.0, 3.0, 0.1)).tolist() if k % 10 else (0.01, -0.02, 0.001)
+        everything = abs(x) <= eps[0] and abs(y) <= eps[1] and abs(z) <= eps[2]
+        pose = rng.random(n) < 0.7
+        use_pose = bool(k % 3)
+        dt = (0.0, 1e-3, 0.3)[k % 3]
+        stay = float(np.exp(-dt / 0.05))
+        flags = np.ones(n, dtype=bool) if everything else source.separating_axis_flags(*arrays, x, y, z)
+        fused = flags & pose if use_pose else flags.copy()
+        estimate, posterior = source.tracker_step(belief, move, per_second, prior, fused, dt, stay, 0.01, 1e-300,
+                                                  1e-9)
+        for way in ways:
+            got = way(*arrays, x, y, z, everything, pose, use_pose, belief, move, per_second, prior, dt, stay, 0.01,
+                      1e-300, 1e-9)
+            assert got[0].tolist() == flags.tolist() and got[1].tolist() == fused.tolist()
+            assert int(got[2]) == estimate
+            np.testing.assert_allclose(got[3], posterior, rtol=1e-13, atol=0.0)
+        belief = posterior
