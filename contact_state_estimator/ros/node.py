@@ -613,7 +613,7 @@ class ContactStateEstimatorNode(Node):
 
         def situations() -> bytes:
             return snapshot.encoder.encode_flags(sec, nanosec, frame, compatible, minimal, uninformative, wrench)
-        if snapshot.every_sample:   # the result does not wait for the tracker: published first
+        if snapshot.every_sample:   # published before the estimate is encoded (with the compiled step, tracked already)
             self._send_situations(situations() if self._to_situations else None, 1)
         if tracking:
             fused, used, note, estimate, time_in = (tracked if tracked is not None
