@@ -125,11 +125,11 @@ SMALL_BATCH = 8
 #: machine, more than a tenth of a 1 kHz sample's budget).
 LISTEN_PERIOD = 0.02
 #: Made-up raw wrenches (fx, fy, fz, tx, ty, tz) of the rehearsals; and the times the node's rehearsal runs
-#: each (those of a non-empty set) through its own single-sample path (Python specialises a function's
-#: bytecode after it has run a few times).
+#: each (those of a non-empty set) through its own single-sample path, half the rounds each way (see
+#: ``_one``; Python specialises a function's bytecode after it has run a few times).
 REHEARSAL_WRENCHES = ((0.0,) * 6, (3.0, -2.0, 1.0, 0.1, -0.2, 0.3), (-1.0, 4.0, 0.5, 0.0, 0.0, 0.05),
                       (2.0, 1.0, 0.0, 0.0, 0.0, -0.1), (0.0, 3.0, 0.0, 0.0, 0.0, 0.0))
-REHEARSAL_ROUNDS = 6
+REHEARSAL_ROUNDS = 8
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
 
@@ -342,8 +342,9 @@ class ContactStateEstimatorNode(Node):
             sends: tuple[list[bytes], list[bytes]] = ([], [])
             vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
                                   _to_situations=True, _to_estimate=True, _wake_up_sends=sends, _last_warning={})
-            for message in snapshot.messages * REHEARSAL_ROUNDS:
-                stand_in._one(message)
+            for round_ in range(REHEARSAL_ROUNDS):   # both ways (see _one), the last round as one message alone
+                for message in snapshot.messages:
+                    stand_in._one(message, together=(REHEARSAL_ROUNDS - round_) % 2 == 0)
             for publisher, sent in zip(self._rehearsal_pubs, sends):
                 for message in sent[-REHEARSAL_PUBLICATIONS:]:
                     publisher.publish(message)
@@ -568,7 +569,7 @@ class ContactStateEstimatorNode(Node):
             self._wake_up_sends = ([], [])
             try:
                 for data in raw:
-                    self._one(data)
+                    self._one(data, together=True)
             finally:
                 situations, estimates = self._wake_up_sends
                 self._wake_up_sends = None
@@ -585,8 +586,18 @@ class ContactStateEstimatorNode(Node):
         if decoded.frames:
             self.process_batch(decoded.force, decoded.torque, decoded.frames, decoded.sec, decoded.nanosec)
 
-    def _one(self, data: bytes) -> None:
-        """One message: the single-sample path (same results as process_batch)."""
+    def _one(self, data: bytes, together: bool = False) -> None:
+        """One message: the single-sample path (same results as process_batch).
+
+        ``together``: its results go out with the rest of its wake-up's, at the
+        end.  It is then classified and tracked in one compiled call (where
+        the loops are compiled), as it is in on_change, which needs the
+        tracker's output before it decides to publish.  Otherwise (a wake-up of
+        one message, every_sample) the result is published first, and the
+        tracker runs after: one call would cost less CPU, but the result
+        would wait for the tracker (in the A/B at 1 kHz the CPU was the same
+        and the latency later: docs/performance.md).
+        """
         try:
             sec, nanosec, frame, six = decode_wrench(data)
         except (CdrError, struct.error, TypeError) as exc:
@@ -595,7 +606,10 @@ class ContactStateEstimatorNode(Node):
             return
         snapshot = self._snapshot
         start = time.perf_counter()
-        s, tracked = snapshot.sample(six, frame, snapshot.fusion, sec + nanosec * 1e-9)   # (tracked too, if it can)
+        if together or not snapshot.every_sample:   # classified and tracked at once (where compiled)
+            s, tracked = snapshot.sample(six, frame, snapshot.fusion, sec + nanosec * 1e-9)
+        else:
+            s, tracked = snapshot.estimator.sample(six, frame), None
         ok = s.status == OK
         compatible = s.compatible if ok else None
         empty = ok and b'\x01' not in s.key   # (the set's bytes: any() costs 13 us when cold)

@@ -443,6 +443,40 @@ def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_lar
         [(r.header.stamp.sec, list(r.compatible), list(r.minimal)) for r in batched[:-1]]
 
 
+def test_wake_ups_of_a_few_messages_classify_and_track_in_one_call_with_the_same_results(ros):
+    """One message a wake-up (two calls: the result first, then the tracker) and three a wake-up (one compiled
+    call each, where numba is): the same bytes on both topics, message for message."""
+    rng = np.random.default_rng(8)
+    rows = [(rng.normal(0.0, 3.0, 3).tolist(), [0.0, 0.0, float(rng.normal(0.0, 0.1))]) for _ in range(60)]
+    rows[10] = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])   # the zero wrench: every situation compatible
+    raw = [serialize_message(wrench_msg(f, t, 'block', sec=100, nanosec=k * 1_000_000))
+           for k, (f, t) in enumerate(rows)]
+    sent: dict[str, tuple[list[bytes], list[bytes]]] = {}
+    steps = []
+    for label, size in (('alone', 1), ('together', 3)):
+        node, _ = start(ros, **{'tracking.enabled': True})
+        node._to_situations = node._to_estimate = True
+        node._ask_listeners = lambda now: None   # (kept on: the idle wake-ups would ask DDS, and find no one)
+        results, estimates = sent.setdefault(label, ([], []))
+        node._output_raw = type('Kept', (), {'publish_raw': staticmethod(results.append)})()
+        node._estimate_raw = type('Kept', (), {'publish_raw': staticmethod(estimates.append)})()
+        step = node._snapshot.step
+        if step is not None:
+            run = step.run
+
+            def counted(*args, run=run, label=label):
+                steps.append(label)
+                return run(*args)
+            step.run = counted
+        for k in range(0, len(raw), size):
+            node._on_raw_batch(raw[k:k + size])
+        assert node.stats.received == len(raw) and node.stats.errors == 0
+    assert [len(kept) for kept in sent['alone']] == [len(kept) for kept in sent['together']] == [len(raw)] * 2
+    assert sent['alone'] == sent['together']
+    if compiled.loops() is not None:
+        assert steps == ['together'] * len(raw)
+
+
 def test_parameter_sets_while_wake_ups_of_a_few_messages_stream_all_apply(ros):
     """A wake-up's results held to its end and a parameter set being validated are separate state."""
     import threading

@@ -198,9 +198,11 @@ def test_the_rehearsals_run_the_node_path_on_a_stand_in_and_leave_no_trace(ros, 
     calls = []
     one = node_module.ContactStateEstimatorNode._one
 
-    def recorded(self, data):   # who runs _one, on what
+    def recorded(self, data, together=False):   # who runs _one, on what
         calls.append((self, self._snapshot, self.stats, self._wake_up_sends))
-        one(self, data)
+        ways.append(together)
+        one(self, data, together)
+    ways: list[bool] = []
     monkeypatch.setattr(node_module.ContactStateEstimatorNode, '_one', recorded)
     node, probe = start(ros, **EPS, **{'markers.enabled': True, 'output.mode': mode})
     # at start: made-up messages through _one, on a stand-in with a copy of the snapshot, throwaway
@@ -211,6 +213,7 @@ def test_the_rehearsals_run_the_node_path_on_a_stand_in_and_leave_no_trace(ros, 
         return all(who is not node and snapshot is not node._snapshot and snapshot.estimator is node._snapshot.estimator
                    and stats is not node.stats and sends is not None for who, snapshot, stats, sends in calls)
     assert on_stand_ins(calls)
+    assert set(ways) == {True, False} and not ways[-1]   # both ways (see _one), the last as one message alone
     assert all(len(sends[0]) == len(sends[1]) > 0 for *_, sends in calls[-1:])   # both were "published"
     tracker = node._snapshot.fusion.tracker
     assert tracker.last_stamp is None and np.array_equal(tracker.belief, tracker.prior)
@@ -252,10 +255,10 @@ def test_a_failing_rehearsal_is_logged_and_the_node_goes_on(ros, monkeypatch):
     one = node_module.ContactStateEstimatorNode._one
     warnings = []
 
-    def failing(self, data):
+    def failing(self, data, together=False):
         if '_parameters' not in vars(self):   # a stand-in: Node.__init__ never ran on it
             raise RuntimeError('broken rehearsal')
-        one(self, data)
+        one(self, data, together)
     monkeypatch.setattr(node_module.ContactStateEstimatorNode, '_one', failing)
     monkeypatch.setattr(node_module.ContactStateEstimatorNode, 'get_logger',
                         lambda self: type('L', (), {'warning': lambda _, text: warnings.append(text),
