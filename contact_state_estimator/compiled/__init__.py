@@ -8,7 +8,7 @@ handful of numpy calls, which matters on the node's per-message path at
 1 kHz (see the README's Performance section).
 
 The loops are compiled once per process, on first use, for fixed signatures
-(about a second the first time; numba's on-disk cache, beside this package
+(about 2 s the first time; numba's on-disk cache, beside this package
 or in the user's cache directory, makes later starts load them in tens of
 milliseconds).  Nothing here imports rclpy.
 """
@@ -63,8 +63,7 @@ def _signatures(numba: Any) -> tuple[Any, Any, Any]:
 def _calling(function: Any, **compiled: Any) -> Any:
     """``function`` with the names in ``compiled`` bound to those compiled functions (numba calls only those)."""
     names = {**function.__globals__, **compiled}
-    twin = FunctionType(function.__code__, names, function.__name__, function.__defaults__,
-                              function.__closure__)
+    twin = FunctionType(function.__code__, names, function.__name__, function.__defaults__, function.__closure__)
     twin.__qualname__, twin.__module__, twin.__doc__ = function.__qualname__, function.__module__, function.__doc__
     return twin
 
