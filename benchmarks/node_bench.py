@@ -820,8 +820,6 @@ def first_sample() -> list[str]:
 #: The part-by-part timing of the single-sample path (:func:`_parts_after_idle`): rounds, the first of them
 #: left out of the figures, and the bytes touched between two samples to evict the caches.
 PART_ROUNDS = 65
-#: The part that classifies, fuses and tracks when the loops are compiled (else two parts).
-ONE_CALL = 'classification, fusion and tracker step (one compiled call)'
 PART_WARM_UPS = 5
 EVICT_BYTES = 8 << 20
 
@@ -833,14 +831,11 @@ def _parts_after_idle(node: Any) -> list[tuple[str, float, float]]:
     import contact_state_estimator.ros.node as node_module
 
     snapshot = node._snapshot
-    if snapshot.step is not None:   # compiled: one call classifies, fuses and tracks (estimation/sample_step.py)
-        classifying: dict[str, tuple[Any, str]] = {ONE_CALL: (snapshot.step, 'run')}
-    else:
-        classifying = {'classification': (snapshot.estimator, 'sample'),
-                       'tracker and fusion': (snapshot.fusion, 'update_one')}
-    owners = {'decoding': (node_module, 'decode_wrench'), **classifying,
+    # (a wake-up of one message in every_sample: classified, published, then tracked; not the one compiled call)
+    owners = {'decoding': (node_module, 'decode_wrench'), 'classification': (snapshot.estimator, 'sample'),
               'statistics': (node.stats, 'record_sample'), 'encoding the result': (snapshot.encoder, 'encode_flags'),
               'publishing the result': (node, '_send_situations'),
+              'tracker and fusion': (snapshot.fusion, 'update_one'),
               'encoding the estimate': (snapshot.estimates, 'encode_prefix'),
               'publishing the estimate': (node, '_send_estimate')}
     spent: dict[str, float] = {}

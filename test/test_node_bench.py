@@ -63,7 +63,6 @@ out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 out['status'] = nb.compiled_loops.status()
-out['one_call'] = nb.ONE_CALL
 print(json.dumps(out))
 """
 
@@ -131,10 +130,8 @@ def test_node_benchmark_smoke():
     # the path part by part: every part ran (both topics as if subscribed for the whole section), then the rest
     table = out['first'][out['first'].index('| part | back to back | after 1 ms and the evicting pass |') + 2:]
     parts = {row.split(' | ')[0][2:]: [float(v.split()[0]) for v in row.split(' | ')[1:]] for row in table}
-    classifying = ([out['one_call']] if out['status'].startswith('compiled')
-                   else ['classification', 'tracker and fusion'])
-    for part in ('decoding', *classifying, 'statistics', 'encoding the result', 'publishing the result',
-                 'encoding the estimate', 'publishing the estimate', 'whole path'):
+    for part in ('decoding', 'classification', 'statistics', 'encoding the result', 'publishing the result',
+                 'tracker and fusion', 'encoding the estimate', 'publishing the estimate', 'whole path'):
         assert parts[part][0] > 0 and parts[part][1] > 0, (part, parts)
     if 'wakeup' in out:   # the node with its CPU wake-up request, the echo under it pinned: every input answered
         node, pinned = out['wakeup']['node'], out['wakeup']['echo pinned']
