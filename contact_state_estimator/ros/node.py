@@ -605,9 +605,10 @@ class ContactStateEstimatorNode(Node):
             self._warn('malformed', f'skipping a malformed WrenchStamped message: {exc}')
             return
         snapshot = self._snapshot
+        stamp = sec + nanosec * 1e-9
         start = time.perf_counter()
         if together or not snapshot.every_sample:   # classified and tracked at once (where compiled)
-            s, tracked = snapshot.sample(six, frame, snapshot.fusion, sec + nanosec * 1e-9)
+            s, tracked = snapshot.sample(six, frame, snapshot.fusion, stamp)
         else:
             s, tracked = snapshot.estimator.sample(six, frame), None
         ok = s.status == OK
@@ -631,7 +632,7 @@ class ContactStateEstimatorNode(Node):
             self._send_situations(situations() if self._to_situations else None, 1)
         if tracking:
             fused, used, note, estimate, time_in = (tracked if tracked is not None
-                                                    else snapshot.fusion.update_one(compatible, sec + nanosec * 1e-9))
+                                                    else snapshot.fusion.update_one(compatible, stamp))
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
 
         def estimated() -> bytes:
