@@ -98,9 +98,9 @@ def test_the_console_script_leaves_fast_dds_alone_when_told_and_says_so(tmp_path
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
     reader.join(timeout=30)
-    interrupt(proc)
+    rest = interrupt(proc)
     assert lines and 'Fast DDS profile: none applied (CONTACT_STATE_ESTIMATOR_FASTDDS_PROFILE=off)' in lines[-1], lines
-    assert proc.returncode == 0
+    assert proc.returncode == 0, ''.join(lines[-3:]) + rest[-3000:]   # (what it said while it stopped, if it failed)
 
 
 @pytest.mark.skipif(not SCRIPT.exists(), reason='console script not installed in this Python')
