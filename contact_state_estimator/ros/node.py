@@ -1013,10 +1013,14 @@ def main(args: list[str] | None = None) -> int:
     # full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
     gc.freeze()
     try:   # a SIGINT may land anywhere from here on (the input thread already answers): all inside the try
+        rclpy.get_global_executor()   # spin's, made before the last start-up line (a SIGINT may follow at once)
         node.get_logger().info(fastdds)
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:   # rclpy's RCLError: a SIGINT shut the context down before the executor was made
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         _shut_down()

@@ -167,6 +167,25 @@ sys.exit(node_module.main(['contact_state_estimator', '--ros-args', '-p', 'task_
 '''
 
 
+SIGINT_BEFORE_SPIN = SIGINT_WHILE_LOGGING.replace(
+    "raise KeyboardInterrupt   # as a SIGINT landing while main logs, after the node has started",
+    "info(self, message, **kwargs)\n        import rclpy\n"
+    "        rclpy.get_default_context().handle.shutdown()   # rcl_shutdown, as rclpy's SIGINT handler calls it,\n"
+    "        return None   # landing before spin has made its executor")
+
+
+def test_a_sigint_between_the_last_log_line_and_spin_is_a_clean_exit():
+    """rclpy's SIGINT handler shuts the context down; spin then cannot make its executor (RCLError).
+
+    Two fresh-clone CI runs caught it (exit 1), when a test interrupted the node as soon as it read that line.
+    """
+    assert 'handle.shutdown()' in SIGINT_BEFORE_SPIN
+    proc = subprocess.run([sys.executable, '-c', SIGINT_BEFORE_SPIN, str(TASK)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, (proc.returncode, proc.stderr[-3000:])
+    assert 'Fast DDS profile: (this test)' in proc.stderr
+
+
 def test_a_sigint_while_main_logs_after_start_up_is_a_clean_exit():
     """Everything main does once the node runs is inside its try: the input thread already answers then.
 
