@@ -195,3 +195,14 @@ def test_a_sigint_while_main_logs_after_start_up_is_a_clean_exit():
     proc = subprocess.run([sys.executable, '-c', SIGINT_WHILE_LOGGING, str(TASK)], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0 and 'Traceback' not in proc.stderr, (proc.returncode, proc.stderr[-3000:])
+
+
+def test_a_process_the_tests_start_prints_its_stacks_if_it_crashes():
+    """conftest turns Python's fault handler on for every process the tests start: a node that dies on a
+    fatal signal in CI (one SIGSEGV in 915 start-and-SIGINT runs, unexplained) then says where it was."""
+    assert os.environ.get('PYTHONFAULTHANDLER') == '1'
+    proc = subprocess.run([sys.executable, '-c', 'import ctypes\nctypes.string_at(0)'], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode != 0
+    assert 'Fatal Python error: Segmentation fault' in proc.stderr, proc.stderr[-2000:]
+    assert 'most recent call first' in proc.stderr and 'line 2' in proc.stderr, proc.stderr[-2000:]
