@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -203,6 +204,6 @@ def test_a_process_the_tests_start_prints_its_stacks_if_it_crashes():
     assert os.environ.get('PYTHONFAULTHANDLER') == '1'
     proc = subprocess.run([sys.executable, '-c', 'import ctypes\nctypes.string_at(0)'], capture_output=True,
                           text=True, timeout=60)
-    assert proc.returncode != 0
+    assert proc.returncode == -signal.SIGSEGV, proc.returncode
     assert 'Fatal Python error: Segmentation fault' in proc.stderr, proc.stderr[-2000:]
     assert 'most recent call first' in proc.stderr and 'line 2' in proc.stderr, proc.stderr[-2000:]
