@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 import re
 
@@ -31,6 +32,12 @@ def test_anchors_follow_github():
     assert anchors(text) == {'the-node', '13-classification-in-process', 'contact_state_plot', 'the-node-1'}
 
 
+@cache
+def anchors_of(path: Path) -> frozenset[str]:
+    """:func:`anchors` of the markdown file at ``path`` (read once)."""
+    return frozenset(anchors(path.read_text()))
+
+
 def broken_links(doc: Path) -> list[str]:
     """The relative links of ``doc`` that point at no file, or at no heading of a markdown file."""
     broken = []
@@ -38,10 +45,10 @@ def broken_links(doc: Path) -> list[str]:
         if target.startswith(('http://', 'https://', 'mailto:')):
             continue
         path, _, anchor = target.partition('#')
-        linked = (doc.parent / path).resolve() if path else doc
+        linked = (doc.parent / path).resolve() if path else doc.resolve()
         if not linked.exists():
             broken.append(f'{target}: no such file')
-        elif anchor and linked.suffix == '.md' and anchor not in anchors(linked.read_text()):
+        elif anchor and linked.suffix == '.md' and anchor not in anchors_of(linked):
             broken.append(f'{target}: no such heading')
     return broken
 

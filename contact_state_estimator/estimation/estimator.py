@@ -257,10 +257,10 @@ class Estimator:
     def sample(self, values: Sequence[float], frame_id: str) -> Sample:
         """One raw reading ``(fx, fy, fz, tx, ty, tz)``: the same result as :meth:`classify`, faster.
 
-        The node's path for a wake-up of a few messages (where the loops are
-        compiled and the node tracks, :mod:`.sample_step` does this and the
-        tracker step in one call): plain floats where numpy would cost more
-        than the arithmetic.
+        The node's path for a wake-up of one message in every_sample, and of
+        a few messages where the loops are not compiled or the node does not
+        track (else :mod:`.sample_step` does this and the tracker step in one
+        call): plain floats where numpy would cost more than the arithmetic.
         """
         status, x, y, z, wrench, uninformative = self.in_plane(values, frame_id)
         if status != OK:
