@@ -17,6 +17,7 @@ $(STAMP): requirements/run.txt requirements/test.txt requirements/colcon.txt set
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/test.txt
 	$(BIN)/python scripts/build_interfaces.py contact_state_msgs --build-dir $(VENV)/build/contact_state_msgs
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	$(BIN)/python -m contact_state_estimator.ros.compiled_input config/tasks/block_in_corner.yaml
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -69,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from contact_state_estimator import compiled as compiled_loops
+from contact_state_estimator.ros.compiled_input import ENV as COMPILED_INPUT_ENV
 from contact_state_estimator.ros.cpu_latency import DEVICE as LATENCY_DEVICE
 from contact_state_estimator.ros.cpu_latency import NO_REQUEST, CpuLatencyRequest
 from contact_state_estimator.ros.cpu_latency import PARAMETER as LATENCY_PARAMETER
@@ -469,7 +470,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
              compiled: bool = True, lean: bool = True, receiver: str = 'python',
-             publisher: str = 'python', echo_estimates: bool = False) -> dict[str, Any]:
+             publisher: str = 'python', echo_estimates: bool = False, compiled_input: bool = True) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).  The echoes
     publish one result per input; with ``echo_estimates`` also a pre-serialized estimate on contact_estimate
@@ -486,7 +487,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     process and the receiver on the others.
 
     ``compiled`` False: the node runs its inner loops as numpy calls (``CONTACT_STATE_ESTIMATOR_COMPILED=off``);
-    the result's ``loops`` is what the node's diagnostics said they ran as.
+    the result's ``loops`` is what the node's diagnostics said they ran as.  ``compiled_input`` False: the
+    node's input thread runs its Python loop (``CONTACT_STATE_ESTIMATOR_COMPILED_INPUT=off``), not the
+    compiled one that calls rcl itself.
 
     ``lean`` (the default since 2026-12-15): this process publishes pre-serialized inputs (each row serialized
     once, its stamp written in at send time) and the receiver reads its results after the run; False: this
@@ -528,6 +531,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         command = [sys.executable, __file__, '--echo'] + (['--estimates'] if echo_estimates else [])
     node_env = dict(env)
     node_env[compiled_loops.ENV] = 'on' if compiled else 'off'
+    node_env[COMPILED_INPUT_ENV] = 'on' if compiled_input else 'off'
     if fastdds == 'off':
         node_env.pop(PROFILES_ENV, None)
         node_env[OPT_OUT_ENV] = 'off'
@@ -1047,7 +1051,8 @@ def section_compiled(duration: float, rates: tuple[float, ...], repeats: int) ->
              f'calls (`{compiled_loops.ENV}=off`); "loops" below is what its diagnostics said.', '']
     if compiled_loops.loops() is None:
         return lines + [f'Not run: {compiled_loops.status()}.', '']
-    arms: dict[str, dict[str, Any]] = {'node': {}, 'node, numpy loops': {'compiled': False}}
+    arms: dict[str, dict[str, Any]] = {'node': {}, 'node, Python input loop': {'compiled_input': False},
+                                       'node, numpy loops': {'compiled': False}}
     if os.access(LATENCY_DEVICE, os.W_OK):
         arms.update({'node, 0 us requested': {'wakeup_us': 0},
                      'node, 0 us requested, numpy loops': {'wakeup_us': 0, 'compiled': False},

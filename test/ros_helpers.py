@@ -58,10 +58,10 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.02)
         return done()
 
-    def connect(self, target: Node | None = None) -> None:
+    def connect(self, target: Node | None = None, timeout: float = 10.0) -> None:
         """Wait until the wrench publisher and the result subscription are matched."""
-        assert self.spin_until(lambda: self.pub.get_subscription_count() > 0), 'no subscriber to wrench'
-        assert self.spin_until(lambda: self.node.count_publishers('contact_situations') > 0)
+        assert self.spin_until(lambda: self.pub.get_subscription_count() > 0, timeout), 'no subscriber to wrench'
+        assert self.spin_until(lambda: self.node.count_publishers('contact_situations') > 0, timeout)
         if target is not None:
             assert self.spin_until(lambda: target.count_subscribers('contact_situations') > 0)
             if getattr(target, 'listening', None) is not None:   # the node under test has asked DDS

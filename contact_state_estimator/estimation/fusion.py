@@ -95,6 +95,11 @@ class Fusion:
         self._latest = (flags, stamp)
         self.poses += 1
 
+    @property
+    def latest_pose(self) -> tuple[BoolArray | None, float] | None:
+        """(configuration-compatible flags or None, stamp) of the latest pose, or None before the first."""
+        return self._latest
+
     def request_reset(self) -> None:
         """Restart the tracker from its prior before the next sample."""
         self._reset = True

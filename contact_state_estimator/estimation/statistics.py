@@ -41,69 +41,134 @@ class Timing:
         return self.total / self.count if self.count else 0.0
 
 
+#: What a compiled loop counts in :attr:`Statistics.live` as it goes (int64 each): samples classified (none
+#: of them empty), uninformative ones among them, results published, results not sent (no subscriber);
+#: then, for the loop's own use, its wake-ups and its last error's return code.
+LIVE_CLASSIFIED, LIVE_UNINFORMATIVE, LIVE_PUBLISHED, LIVE_UNSENT, LIVE_WAKEUPS, LIVE_RETURN_CODE = range(6)
+LIVE = 6
+
+
 @dataclass
 class Statistics:
-    """Running counts since start, and the last period's rate and timings."""
+    """Running counts since start, and the last period's rate and timings.
 
-    received: int = 0
-    classified: int = 0
+    ``received``, ``classified``, ``uninformative``, ``published`` and
+    ``unsent`` include :attr:`live`, the counts the compiled input loop adds
+    to while it runs (read by other threads as it goes).
+    """
+
+    _received: int = 0
+    _classified: int = 0
     empty: int = 0
-    uninformative: int = 0
+    _uninformative: int = 0
     non_finite: int = 0
     frame_mismatch: int = 0
     malformed: int = 0       #: messages that could not be decoded
     errors: int = 0          #: exceptions while handling messages
-    published: int = 0
-    unsent: int = 0          #: results not encoded: contact_situations had no subscriber
+    _published: int = 0
+    _unsent: int = 0         #: results not encoded: contact_situations had no subscriber
     wakeups: int = 0
     poses: int = 0           #: poses received and solved
     bad_poses: int = 0       #: poses with NaN/inf or a zero quaternion
     pose_time: Timing = field(default_factory=Timing)   #: configuration test per pose
     time_total: Timing = field(default_factory=Timing)
     time_window: Timing = field(default_factory=Timing)
-    window_count: int = 0
+    _window_count: int = 0
     window_start: float | None = None
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+    live: np.ndarray = field(default_factory=lambda: np.zeros(LIVE, dtype=np.int64), repr=False, compare=False)
+    _live_at_window: int = 0   #: live classified at the start of the period
+
+    @property
+    def received(self) -> int:
+        """Samples received (classified, skipped or malformed)."""
+        return self._received + int(self.live[LIVE_CLASSIFIED])
+
+    @property
+    def classified(self) -> int:
+        """Samples classified."""
+        return self._classified + int(self.live[LIVE_CLASSIFIED])
+
+    @property
+    def uninformative(self) -> int:
+        """Classified samples whose box holds the zero wrench."""
+        return self._uninformative + int(self.live[LIVE_UNINFORMATIVE])
+
+    @property
+    def published(self) -> int:
+        """Results published on contact_situations."""
+        return self._published + int(self.live[LIVE_PUBLISHED])
+
+    @property
+    def unsent(self) -> int:
+        """Results not encoded: contact_situations had no subscriber."""
+        return self._unsent + int(self.live[LIVE_UNSENT])
+
+    @property
+    def window_count(self) -> int:
+        """Samples received in the current period."""
+        return self._window_count + int(self.live[LIVE_CLASSIFIED]) - self._live_at_window
+
+    def count_published(self) -> None:
+        """One result published."""
+        self._published += 1
+
+    def count_unsent(self) -> None:
+        """One result not encoded (nobody subscribes)."""
+        self._unsent += 1
 
     def record(self, batch: Classified, seconds: float) -> None:
         """Count one classified batch and its classification time."""
         n = len(batch)
         with self.lock:
-            self.received += n
-            self.window_count += n
+            self._received += n
+            self._window_count += n
             skipped_nf = int(np.count_nonzero(batch.status == NON_FINITE))
             skipped_fm = int(np.count_nonzero(batch.status == FRAME_MISMATCH))
             self.non_finite += skipped_nf
             self.frame_mismatch += skipped_fm
             ok = batch.status == 0
             classified = int(np.count_nonzero(ok))
-            self.classified += classified
+            self._classified += classified
             self.empty += int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
-            self.uninformative += int(np.count_nonzero(batch.uninformative))
+            self._uninformative += int(np.count_nonzero(batch.uninformative))
             self.time_total.add(classified, seconds)
             self.time_window.add(classified, seconds)
 
     def record_sample(self, status: int, seconds: float, empty: bool, uninformative: bool) -> None:
         """Count one sample (the single-sample path)."""
         with self.lock:
-            self.received += 1
-            self.window_count += 1
+            self._received += 1
+            self._window_count += 1
             if status == NON_FINITE:
                 self.non_finite += 1
             elif status == FRAME_MISMATCH:
                 self.frame_mismatch += 1
             else:
-                self.classified += 1
+                self._classified += 1
                 self.empty += empty
-                self.uninformative += uninformative
+                self._uninformative += uninformative
                 self.time_total.add(1, seconds)
                 self.time_window.add(1, seconds)
+
+    def record_timings(self, classified: int, seconds: float, maximum: float) -> None:
+        """The classification time of ``classified`` samples: ``seconds`` in all, ``maximum`` the longest.
+
+        The compiled input loop's samples between two of its returns (counted in :attr:`live`).
+        """
+        if not classified:
+            return
+        with self.lock:
+            for timing in (self.time_total, self.time_window):
+                timing.count += classified
+                timing.total += seconds
+                timing.maximum = max(timing.maximum, maximum)
 
     def count_malformed(self, n: int = 1) -> None:
         """Messages that could not be decoded (counted as received, not classified)."""
         with self.lock:
-            self.received += n
-            self.window_count += n
+            self._received += n
+            self._window_count += n
             self.malformed += n
 
     def count_bad_pose(self) -> None:
@@ -133,7 +198,8 @@ class Statistics:
             elapsed = now - self.window_start if self.window_start is not None else 0.0
             rate = self.window_count / elapsed if elapsed > 0 else 0.0
             window = self.time_window
-            self.window_start, self.window_count, self.time_window = now, 0, Timing()
+            self.window_start, self._window_count, self.time_window = now, 0, Timing()
+            self._live_at_window = int(self.live[LIVE_CLASSIFIED])
             values = [
                 ('input rate (Hz)', f'{rate:.1f}'),
                 ('samples received', str(self.received)),

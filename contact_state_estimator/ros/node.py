@@ -56,7 +56,7 @@ from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, P
 from ..estimation.poses import planar_pose
 from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
-from ..estimation.statistics import Statistics
+from ..estimation.statistics import LIVE_RETURN_CODE, Statistics
 from ..estimation.tare import TareCollector, TareError
 from ..io.cdr import (
     CdrError,
@@ -67,11 +67,12 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
-from . import blas_threads
+from . import blas_threads, compiled_input
 from .cpu_latency import PARAMETER as LATENCY
 from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
 from .markers import marker_array
+from .message_model import MessageModel
 from .messages import situations_msg, task_description_msg, wrench_numbers
 from .wrench_input import WrenchInput
 
@@ -124,6 +125,7 @@ SMALL_BATCH = 8
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).
 LISTEN_PERIOD = 0.02
+LISTEN_NS = int(LISTEN_PERIOD * 1e9)   #: the compiled loop's runs: at most this long (ns)
 #: Made-up raw wrenches (fx, fy, fz, tx, ty, tz) of the rehearsals; and the times the node's rehearsal runs
 #: each (those of a non-empty set) through its own single-sample path, half the rounds each way (see
 #: ``_one``; Python specialises a function's bytecode after it has run a few times).
@@ -155,6 +157,8 @@ class _Snapshot:
     view: SceneView | None = None   #: the live picture's shapes, when markers.enabled
     #: The single-sample path's classification and tracker step in one compiled call (None: two calls).
     step: SampleStep | None = None
+    #: The compiled input loop's arrays (None: the loop is not available, and the Python path serves).
+    model: MessageModel | None = None
     #: on_change: the run's latest unpublished result, without ``samples``, and its estimate.  Kept
     #: as what encodes them: a run's inputs are encoded only if the run's result is published.
     held: Callable[[], bytes] | None = None
@@ -200,7 +204,8 @@ class _Snapshot:
                        OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
                                     float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
                        fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None,
-                       SampleStep.of(estimator, fusion))
+                       SampleStep.of(estimator, fusion),
+                       MessageModel.of(estimator, fusion) if compiled_input.loaded().serve is not None else None)
         snapshot.rehearse(config.frame_id)
         return snapshot
 
@@ -259,6 +264,8 @@ class _Snapshot:
                 self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
                                              np.flatnonzero(fused).tolist(), used, note)   # fused, uncached
         self.messages = messages
+        if self.model is not None:
+            compiled_input.rehearse(self.model, messages)
 
 
 class ContactStateEstimatorNode(Node):
@@ -313,6 +320,10 @@ class ContactStateEstimatorNode(Node):
                                   sensor_qos(int(values['input_queue_depth']), bool(values['input.reliable'])),
                                   self._on_raw_batch, self._on_input_error, self._on_idle,
                                   hold=(self._output_raw, self._estimate_raw))
+        self._buffers = compiled_input.SerializedBuffers()
+        self._run_times = compiled_input.RunTimes()
+        if compiled_input.loaded().serve is not None:
+            self._input.compiled = self._serve_compiled
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
         self._request_start_latency(int(values[LATENCY]))
@@ -380,6 +391,8 @@ class ContactStateEstimatorNode(Node):
     def destroy_node(self) -> None:
         """Stop the wrench thread, then destroy the node."""
         self._input.stop()
+        if not self._input.alive:   # (else it may still take into them: left to the process's end)
+            self._buffers.close()
         self._latency.release()
         self._drop_pending_latency()
         super().destroy_node()
@@ -436,6 +449,7 @@ class ContactStateEstimatorNode(Node):
         latency, self._pending_latency = self._pending_latency, None
         if pending is None:
             return
+        self._input.poke()   # the compiled loop hands the tracker's state back, for the new snapshot to carry
         try:
             snapshot = _Snapshot.of(pending, self._snapshot)   # built here: the wrench thread never waits
         except Exception as exc:  # noqa: BLE001 - keep the old configuration working
@@ -451,6 +465,7 @@ class ContactStateEstimatorNode(Node):
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
         self._input.coalesce = float(pending.values['input.coalesce'])
+        self._input.poke()
         self._arm_markers()
         if task_changed:
             self._publish_task()
@@ -530,9 +545,9 @@ class ContactStateEstimatorNode(Node):
                 self._output_raw.publish_raw(message)
             else:
                 self._wake_up_sends[0].append(message)
-            self.stats.published += 1
+            self.stats.count_published()
         else:
-            self.stats.unsent += 1
+            self.stats.count_unsent()
 
     def _send_estimate(self, estimate: bytes, samples: int) -> None:
         message = EstimateEncoder.finish(estimate, samples)
@@ -548,6 +563,42 @@ class ContactStateEstimatorNode(Node):
         if held is not None:
             self._send(held() if to_situations else None,
                        held_estimate() if to_estimate and held_estimate is not None else None, samples)
+
+    def _serve_compiled(self, subscription: Any, wait_set: Any, guard: Any) -> bool:
+        """Serve the input in the compiled loop (``ros/compiled_input.py``) until it returns.
+
+        False (serving nothing) where the Python path must serve: on_change, a
+        tare running, markers, or ``input.coalesce``.
+        """
+        snapshot = self._snapshot
+        model = snapshot.model
+        wrench_input = self._input
+        if (model is None or not snapshot.every_sample or self._tare is not None or snapshot.view is not None
+                or wrench_input.coalesce > 0):
+            return False
+        expected = int(wrench_input.generation[0])
+        now = time.monotonic()
+        if now - self._asked >= LISTEN_PERIOD:
+            self._ask_listeners(now)
+        model.load(self._to_situations, self._to_estimate)
+        run_times, buffers = self._run_times, self._buffers
+        serve = compiled_input.loaded().serve
+        run_times.start(self.stats)
+        try:
+            reason = serve(wait_set.pointer, subscription.pointer, guard.pointer, self._output_raw.pointer,
+                           self._estimate_raw.pointer, buffers.message, buffers.info, buffers.outputs,
+                           wrench_input.generation, expected, LISTEN_NS, self.stats.live,
+                           run_times.times, model.tracking, *model.arguments())
+        finally:
+            model.store()
+            wrench_input.wakeups += run_times.merge_into(self.stats)
+        if reason == compiled_input.FALLBACK:
+            self._on_raw_batch([buffers.taken()])
+        elif reason == compiled_input.IDLE:
+            self._on_idle()
+        elif reason == compiled_input.ERROR:
+            raise RuntimeError(f'rcl returned {int(self.stats.live[LIVE_RETURN_CODE])} in the compiled input loop')
+        return True
 
     def _on_idle(self) -> None:
         snapshot = self._snapshot
@@ -777,6 +828,7 @@ class ContactStateEstimatorNode(Node):
             if self._tare is not None:
                 return False, 'a tare is already running'
             self._tare = collector
+        self._input.poke()   # the Python path feeds the tare
         deadline = time.monotonic() + float(config.values['tare.timeout'])
         while True:
             with self._tare_lock:
@@ -811,6 +863,7 @@ class ContactStateEstimatorNode(Node):
             return
         start = time.perf_counter()
         snapshot.fusion.set_pose(pose, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self._input.poke()
         self.stats.record_pose(time.perf_counter() - start)
 
     def _on_reset_tracking(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -820,6 +873,7 @@ class ContactStateEstimatorNode(Node):
             response.success, response.message = False, 'tracking is disabled (tracking.enabled is false)'
         else:
             snapshot.fusion.request_reset()
+            self._input.poke()
             response.success, response.message = True, 'tracking restarts from the prior at the next sample'
         return response
 
@@ -893,6 +947,7 @@ class ContactStateEstimatorNode(Node):
                        else '0'))
         values.append(('cpu wake-up latency', self._latency.describe()))
         values.append(('inner loops', compiled.status()))
+        values.append(('input loop', compiled_input.loaded().status))
         values.append(('blas threads', blas_threads.status()))
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
                        f'{fusion.configuration.solved} pose cells solved'))

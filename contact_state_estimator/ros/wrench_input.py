@@ -34,6 +34,7 @@ import time
 from typing import Any, Callable, Sequence
 import weakref
 
+import numpy as np
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -96,6 +97,15 @@ class WrenchInput:
         self._up = threading.Event()   #: the thread is ready to serve (or has ended)
         self._go = threading.Event()   #: the thread may take messages
         self.coalesce = 0.0   #: seconds to wait after a wake-up before draining (batches at high rates)
+        #: Serves the subscription in compiled code for a while, if it can (``(subscription, wait set, guard
+        #: condition) -> bool``: False when it cannot, and the thread serves one wake-up itself).
+        self.compiled: Callable[[Any, Any, Any], bool] | None = None
+        #: Bumped by :meth:`poke`: the compiled loop returns when it changes.
+        self.generation = np.zeros(1, dtype=np.int64)
+        context = self._context.handle
+        assert context is not None   # (a context not yet shut down)
+        with context:
+            self._guard = _rclpy.GuardCondition(context)
         self._thread = threading.Thread(target=self._run, name=f'wrench input {self.topic}', daemon=True)
         #: The thread's name for the OS (``in /wrench`` for the node), cut to Linux's 15 bytes.
         self.os_thread_name = f'in {self.topic}'.encode()[:15].decode(errors='ignore')
@@ -138,9 +148,10 @@ class WrenchInput:
         _name_os_thread(self.os_thread_name)
         with contextlib.ExitStack() as held:
             try:
-                for handle in (self._sub, *self._hold):   # in use until the thread ends (see the module)
+                for handle in (self._sub, self._guard, *self._hold):   # in use until the thread ends (see the module)
                     held.enter_context(handle)
-                wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, self._context.handle)
+                wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self._context.handle)
+                held.enter_context(wait_set)
             except Exception as exc:  # noqa: BLE001 - reported, the thread just ends
                 self._on_error(exc)
                 return
@@ -158,8 +169,11 @@ class WrenchInput:
                     if not self._context.ok():
                         return
                     next_check = now + CONTEXT_CHECK
+                if self.compiled is not None and self.compiled(self._sub, wait_set, self._guard):
+                    continue
                 wait_set.clear_entities()
                 wait_set.add_subscription(self._sub)
+                wait_set.add_guard_condition(self._guard)
                 wait_set.wait(WAIT_NS)
                 if self.coalesce > 0:
                     self._stop.wait(self.coalesce)   # let more arrive: one wake-up, one batch
@@ -181,10 +195,26 @@ class WrenchInput:
             return
         self._stop.set()
         self._go.set()   # a thread still held before serving ends now
+        self.poke()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=2 * WAIT_NS / 1e9 + 1.0)
         _RUNNING.discard(self)
         self._sub.destroy_when_not_in_use()
+        self._guard.destroy_when_not_in_use()
+
+    @property
+    def alive(self) -> bool:
+        """Whether the input thread still runs."""
+        return self._thread.is_alive()
+
+    def poke(self) -> None:
+        """Make the compiled loop return to Python now (or after the message it is on), to see a change."""
+        self.generation[0] += 1
+        try:
+            with self._guard:
+                self._guard.trigger_guard_condition()
+        except Exception:  # noqa: BLE001 - a guard already destroyed: nothing waits on it
+            pass
 
     @property
     def publisher_count(self) -> int:

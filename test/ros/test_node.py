@@ -410,6 +410,7 @@ def count_batches(node: ContactStateEstimatorNode) -> list[int]:
 def test_a_wake_up_of_up_to_small_batch_messages_takes_the_single_path_and_a_larger_one_the_batch_path(ros):
     """Both send a wake-up's results together; a wake-up of one message sends at once."""
     node, probe = start(ros, **{'tracking.enabled': True})
+    node._input.compiled = None   # the Python paths, whose publishers are wrapped below
     sizes = count_batches(node)
     rows = [([0.1 * k, 3.0, 0.0], [0.0, 0.0, 0.12 * (-1) ** k]) for k in range(node_module.SMALL_BATCH + 1)]
     raw = [serialize_message(wrench_msg(f, t, 'block', sec=k)) for k, (f, t) in enumerate(rows)]
@@ -455,6 +456,7 @@ def test_wake_ups_of_a_few_messages_classify_and_track_in_one_call_with_the_same
     steps = []
     for label, size in (('alone', 1), ('together', 3)):
         node, _ = start(ros, **{'tracking.enabled': True})
+        node._input.compiled = None   # the Python paths (test_compiled_input.py has the compiled loop's)
         node._to_situations = node._to_estimate = True
         node._ask_listeners = lambda now: None   # (kept on: the idle wake-ups would ask DDS, and find no one)
         results, estimates = sent.setdefault(label, ([], []))
@@ -511,6 +513,7 @@ def test_parameter_sets_while_wake_ups_of_a_few_messages_stream_all_apply(ros):
 def test_a_burst_takes_the_batch_path_with_the_same_results(ros, monkeypatch):
     monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # every wake-up with 2 or more messages: the batch path
     node, probe = start(ros)
+    node._input.compiled = None   # (the compiled loop takes each message alone: test_compiled_input.py)
     sizes = count_batches(node)
     task = load_task(TASK)
     samples = labelled_samples(np.random.default_rng(12), task, np.array(EPS), 3)

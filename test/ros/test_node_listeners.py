@@ -91,8 +91,11 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, m
             [(0, 1), (2, 2), (3, 1), (4, 1), (5, 1), (7, 2), (8, 1)]
 
 
-def test_an_unsubscribed_estimate_is_not_encoded_and_a_late_subscriber_gets_the_tracked_state(ros):
+@pytest.mark.parametrize('loop', ['python', 'compiled'])
+def test_an_unsubscribed_estimate_is_not_encoded_and_a_late_subscriber_gets_the_tracked_state(ros, loop):
     node, probe = start(ros, **EPS)
+    if loop == 'python':
+        node._input.compiled = None   # (the compiled loop does not use the Python encoder counted here)
     drop_subscription(probe, node, 'contact_estimate', node._estimate_pub)
     encoded = []
     estimates = node._snapshot.estimates
@@ -102,11 +105,13 @@ def test_an_unsubscribed_estimate_is_not_encoded_and_a_late_subscriber_gets_the_
     first, later = rows[:6], rows[6:]
     assert len(send(node, probe, msgs(first))) == len(first)
     assert encoded == [] and probe.estimates == []
+    assert node.stats.unsent == 0 and node.stats.published == len(first)
     probe.node.create_subscription(ContactEstimate, 'contact_estimate', probe.estimates.append, RELIABLE)
     assert probe.spin_until(lambda: node.listening[1])
     send(node, probe, msgs(later))
     assert probe.spin_until(lambda: len(probe.estimates) >= len(later))
-    assert len(encoded) == len(later), [a[:2] for a in encoded]
+    if loop == 'python':
+        assert len(encoded) == len(later), [a[:2] for a in encoded]
     expected = reference(node, rows)[len(first):]   # the tracker ran on the unsent inputs too
     for estimate, (_, name, posterior) in zip(probe.estimates, expected):
         assert estimate.estimate == name

@@ -1,0 +1,302 @@
+"""The node's whole per-message path, from serialized input to serialized outputs, written for numba.
+
+:func:`classify_message` reads one serialized ``WrenchStamped``, classifies
+it and writes its ``ContactSituations``; :func:`track_message` then steps
+the tracker and writes its ``ContactEstimate``.  Byte for byte, they do what
+the node's Python path does with :func:`..io.cdr.decode_wrench`,
+:meth:`.Estimator.sample`, :meth:`.SituationsEncoder.encode_flags`,
+:meth:`.Fusion.update_one` and :meth:`.EstimateEncoder.encode_prefix`
+(``test/compiled/test_message_path.py`` compares them), for the usual
+message.  Anything else (another encapsulation, a frame_id that is not plain
+ASCII or not the configured one, a value that is not finite, an empty set,
+a pose too far from the sample) is left to the Python path: the function
+says so before it changes any state.
+
+The functions run as plain Python too (slowly).  :mod:`..ros.compiled_input`
+compiles them into its loop, which calls rcl itself.  The arrays they take
+are built by :class:`..ros.message_model.MessageModel`; nothing here imports rclpy or numba.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from . import _calling
+from .inner_loops import separating_axis_flags, tracker_step
+
+HANDLED, FALLBACK = 0, 1   #: what :func:`classify_message` returns
+MAX_STRING = 1 << 16       #: longest frame_id read here (as :data:`..io.cdr.MAX_STRING`)
+
+# cfg_f: the sample's arithmetic (Estimator.in_plane), the tracker's constants
+SIGN, BIAS, TO_TASK, EPS, MEAN_DWELL, LEAK, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_STAMP, POSE_TIMEOUT = (
+    0, 1, 7, 16, 19, 20, 21, 22, 23, 24, 25)
+CFG_F = 26
+# cfg_i: the plane's axes, the frame check, the outputs, the pose
+AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, POSE_MODE = 0, 1, 2, 3, 4, 5, 6
+CFG_I = 7
+NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3   #: cfg_i[POSE_MODE]
+NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE = 0, 1, 2   #: the note's chunk in ``notes``
+# out_i: what classify_message found, for track_message and the loop
+SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH = 0, 1, 2, 3, 4, 5, 6, 7
+OUT_I = 8
+# state_f: the tracker's (NaN for None)
+LAST_STAMP, CHANGED_AT = 0, 1
+
+
+def _align(out: np.ndarray, pos: int, size: int) -> int:
+    """Zero-pad ``out`` from ``pos`` to the next multiple of ``size`` after the 4-byte encapsulation."""
+    while (pos - 4) % size:
+        out[pos] = 0
+        pos += 1
+    return pos
+
+
+def _put_u32(out: np.ndarray, pos: int, value: int) -> int:
+    out[pos] = value & 0xFF
+    out[pos + 1] = (value >> 8) & 0xFF
+    out[pos + 2] = (value >> 16) & 0xFF
+    out[pos + 3] = (value >> 24) & 0xFF
+    return pos + 4
+
+
+def _put_f64(out: np.ndarray, pos: int, value: float, scratch: np.ndarray, scratch_bytes: np.ndarray) -> int:
+    scratch[0] = value
+    for k in range(8):
+        out[pos + k] = scratch_bytes[k]
+    return pos + 8
+
+
+def _put_chunk(out: np.ndarray, pos: int, chunks: np.ndarray, starts: np.ndarray, index: int) -> int:
+    """Chunk ``index`` of ``chunks`` (CSR by ``starts``), 4-aligned first (each is a CDR string)."""
+    pos = _align(out, pos, 4)
+    for k in range(starts[index], starts[index + 1]):
+        out[pos] = chunks[k]
+        pos += 1
+    return pos
+
+
+def _put_names(out: np.ndarray, pos: int, names: np.ndarray, starts: np.ndarray, flags: np.ndarray) -> int:
+    """A ``string[]`` of the names whose flag is set."""
+    count = 0
+    for j in range(flags.shape[0]):
+        if flags[j]:
+            count += 1
+    pos = _put_u32(out, _align(out, pos, 4), count)
+    for j in range(flags.shape[0]):
+        if flags[j]:
+            pos = _put_chunk(out, pos, names, starts, j)
+    return pos
+
+
+def _u32(data: np.ndarray, pos: int) -> int:
+    return (int(data[pos]) | (int(data[pos + 1]) << 8) | (int(data[pos + 2]) << 16)
+            | (int(data[pos + 3]) << 24))
+
+
+def _f64(data: np.ndarray, pos: int, scratch: np.ndarray, scratch_bytes: np.ndarray) -> float:
+    for k in range(8):
+        scratch_bytes[k] = data[pos + k]
+    return float(scratch[0])
+
+
+def _head(out: np.ndarray, data: np.ndarray, frame_end: int) -> int:
+    """The encapsulation, the input's stamp and frame_id (copied: both are little-endian CDR), 4-aligned."""
+    out[0] = 0
+    out[1] = 1
+    out[2] = 0
+    out[3] = 0
+    for k in range(4, frame_end):
+        out[k] = data[k]
+    return _align(out, frame_end, 4)
+
+
+def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndarray, frame: np.ndarray,
+                     augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.ndarray,
+                     target_start: np.ndarray, target_pieces: np.ndarray, subsets_t: np.ndarray,
+                     pose: np.ndarray, task: np.ndarray, names: np.ndarray, starts: np.ndarray,
+                     scratch: np.ndarray, scratch_bytes: np.ndarray,
+                     compatible: np.ndarray, fused: np.ndarray, out: np.ndarray, out_i: np.ndarray) -> int:
+    """Read, classify and (if ``cfg_i[TO_SITUATIONS]``) encode the message ``data[:n]``; HANDLED or FALLBACK.
+
+    Fills ``compatible``, ``fused`` (compatible, and the pose's flags if
+    used) and ``out_i``; the result (without a change of any state) is
+    ``out[:out_i[RESULT_LENGTH]]``.
+    """
+    # decode_wrench's usual case: little-endian XCDR1, a frame_id that fits, six doubles after it
+    if n < 16 or data[0] != 0 or data[1] != 1 or data[2] != 0 or data[3] != 0:
+        return FALLBACK
+    length = _u32(data, 12)
+    start = 4 + ((12 + length + 7) & ~7)
+    if length == 0 or length > MAX_STRING or start + 48 > n or data[16 + length - 1] != 0:
+        return FALLBACK
+    for k in range(16, 16 + length - 1):
+        if data[k] >= 0x80:   # UTF-8 beyond ASCII: the Python path checks it
+            return FALLBACK
+    if cfg_i[CHECK_FRAME]:
+        if length - 1 != frame.shape[0]:
+            return FALLBACK
+        for k in range(length - 1):
+            if data[16 + k] != frame[k]:
+                return FALLBACK
+    sec = _u32(data, 4)
+    if sec >= 1 << 31:
+        sec -= 1 << 32
+    nanosec = _u32(data, 8)
+    stamp = sec + nanosec * 1e-9
+    mode = cfg_i[POSE_MODE]
+    used = False
+    note = NOTE_NO_GEOMETRY if mode == NO_GEOMETRY_MODE else NOTE_NO_POSE
+    if mode == POSE_FLAGS_MODE or mode == POSE_NO_FLAGS_MODE:   # Fusion.pose_flags
+        age = stamp - cfg_f[POSE_STAMP]
+        timeout = cfg_f[POSE_TIMEOUT]
+        if not (-timeout <= age <= timeout and mode == POSE_FLAGS_MODE):
+            return FALLBACK   # the note gives the age: the Python path writes it
+        used = True
+        note = NOTE_USED
+    # Estimator.in_plane
+    v0 = _f64(data, start, scratch, scratch_bytes)
+    v1 = _f64(data, start + 8, scratch, scratch_bytes)
+    v2 = _f64(data, start + 16, scratch, scratch_bytes)
+    v3 = _f64(data, start + 24, scratch, scratch_bytes)
+    v4 = _f64(data, start + 32, scratch, scratch_bytes)
+    v5 = _f64(data, start + 40, scratch, scratch_bytes)
+    if not math.isfinite(v0 + v1 + v2 + v3 + v4 + v5):
+        return FALLBACK
+    values = (v0, v1, v2, v3, v4, v5)
+    a, b, m = cfg_i[AXIS_A], cfg_i[AXIS_B], cfg_i[AXIS_N]
+    sign = cfg_f[SIGN]
+    x = sign * (values[a] - cfg_f[BIAS + a])
+    y = sign * (values[b] - cfg_f[BIAS + b])
+    z = sign * (values[m] - cfg_f[BIAS + m])
+    t = TO_TASK
+    w0 = x * cfg_f[t] + y * cfg_f[t + 3] + z * cfg_f[t + 6]
+    w1 = x * cfg_f[t + 1] + y * cfg_f[t + 4] + z * cfg_f[t + 7]
+    w2 = x * cfg_f[t + 2] + y * cfg_f[t + 5] + z * cfg_f[t + 8]
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        return FALLBACK
+    uninformative = abs(x) <= cfg_f[EPS] and abs(y) <= cfg_f[EPS + 1] and abs(z) <= cfg_f[EPS + 2]
+    # the separating-axis test (all compatible when the box holds the zero wrench), and the minimal set
+    s = compatible.shape[0]
+    if uninformative:
+        for j in range(s):
+            compatible[j] = True
+    else:
+        flags = separating_axis_flags(augmented, piece_start, piece_axes, target_start, target_pieces, x, y, z)
+        for j in range(s):
+            compatible[j] = flags[j]
+    empty = True
+    for j in range(s):
+        if compatible[j]:
+            empty = False
+            break
+    if empty:
+        return FALLBACK   # the Python path warns about it
+    for j in range(s):
+        fused[j] = compatible[j] and (pose[j] or not used)
+    out_i[SEC] = sec
+    out_i[NANOSEC] = nanosec
+    out_i[FRAME_END] = 16 + length
+    out_i[UNINFORMATIVE] = 1 if uninformative else 0
+    out_i[POSE_USED] = 1 if used else 0
+    out_i[NOTE] = note
+    out_i[RESULT_LENGTH] = 0
+    if cfg_i[TO_SITUATIONS]:   # SituationsEncoder.encode_flags, then the samples field
+        minimal = np.empty(s, dtype=np.bool_)   # Estimator.minimal: no compatible proper sub-situation
+        for i in range(s):
+            keep = compatible[i]
+            if keep:
+                for j in range(s):
+                    if compatible[j] and subsets_t[j, i]:
+                        keep = False
+                        break
+            minimal[i] = keep
+        pos = _head(out, data, 16 + length)
+        pos = _put_task(out, pos, task)
+        pos = _put_names(out, pos, names, starts, compatible)
+        pos = _put_names(out, pos, names, starts, minimal)
+        out[pos] = 1 if uninformative else 0
+        pos = _align(out, pos + 1, 8)
+        pos = _put_f64(out, pos, w0, scratch, scratch_bytes)
+        pos = _put_f64(out, pos, w1, scratch, scratch_bytes)
+        pos = _put_f64(out, pos, w2, scratch, scratch_bytes)
+        out_i[RESULT_LENGTH] = _put_u32(out, pos, 1)
+    return HANDLED
+
+
+def _put_task(out: np.ndarray, pos: int, task: np.ndarray) -> int:
+    pos = _align(out, pos, 4)
+    for k in range(task.shape[0]):
+        out[pos] = task[k]
+        pos += 1
+    return pos
+
+
+def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused: np.ndarray,
+                  belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
+                  state_f: np.ndarray, state_i: np.ndarray, task: np.ndarray, names: np.ndarray,
+                  starts: np.ndarray, notes: np.ndarray, note_starts: np.ndarray,
+                  scratch: np.ndarray, scratch_bytes: np.ndarray, out: np.ndarray, out_i: np.ndarray) -> None:
+    """Step the tracker for the message :func:`classify_message` handled; encode its estimate.
+
+    This is :meth:`.Tracker.step` on ``belief`` (updated in place) and
+    ``state_f``/``state_i`` (the last stamp, the change's stamp, the
+    estimate).  If ``cfg_i[TO_ESTIMATE]``, the ``ContactEstimate`` is
+    ``out[:out_i[ESTIMATE_LENGTH]]``.
+    """
+    stamp = out_i[SEC] + out_i[NANOSEC] * 1e-9
+    last = state_f[LAST_STAMP]   # Tracker.advance
+    if last != last:
+        state_f[CHANGED_AT] = stamp
+        dt = 0.0
+    else:
+        dt = min(max(stamp - last, 0.0), cfg_f[MAX_STEP_AT])
+    state_f[LAST_STAMP] = stamp
+    stay = math.exp(-dt / cfg_f[MEAN_DWELL])
+    estimate, posterior = tracker_step(belief, move, per_second, prior, fused, dt, stay, cfg_f[LEAK],
+                                       cfg_f[UNDERFLOW_AT], cfg_f[TIE_AT])
+    for j in range(belief.shape[0]):   # Tracker.settle
+        belief[j] = posterior[j]
+    if estimate != state_i[0]:
+        state_i[0] = estimate
+        state_f[CHANGED_AT] = stamp
+    changed = state_f[CHANGED_AT]
+    time_in = 0.0 if changed != changed else max(stamp - changed, 0.0)
+    out_i[ESTIMATE_LENGTH] = 0
+    if not cfg_i[TO_ESTIMATE]:
+        return
+    # EstimateEncoder.encode_prefix, then finish
+    pos = _head(out, data, out_i[FRAME_END])
+    pos = _put_task(out, pos, task)
+    pos = _put_chunk(out, pos, names, starts, estimate)
+    pos = _align(out, pos, 8)
+    pos = _put_f64(out, pos, belief[estimate], scratch, scratch_bytes)
+    pos = _put_u32(out, pos, belief.shape[0])
+    pos = _align(out, pos, 8)
+    for j in range(belief.shape[0]):
+        pos = _put_f64(out, pos, belief[j], scratch, scratch_bytes)
+    pos = _put_f64(out, pos, time_in, scratch, scratch_bytes)
+    pos = _put_names(out, pos, names, starts, fused)
+    out[pos] = out_i[POSE_USED]
+    pos = _put_chunk(out, pos + 1, notes, note_starts, out_i[NOTE])
+    out_i[ESTIMATE_LENGTH] = _put_u32(out, _align(out, pos, 4), 1)
+
+
+#: The helpers, in the order they are compiled (each may call those before it).
+_HELPERS = ('_align', '_put_u32', '_put_f64', '_put_chunk', '_put_names', '_u32', '_f64', '_head', '_put_task')
+
+
+def compile_with(njit: Callable[[Callable[..., Any]], Any], inner: dict[str, Any]) -> tuple[Any, Any]:
+    """(classify_message, track_message) compiled by ``njit`` (e.g. ``numba.njit(cache=True, nogil=True)``).
+
+    ``inner``: the compiled :mod:`.inner_loops` functions they call, by name.
+    Each function is compiled with the names it calls bound to their
+    compiled versions (numba calls only those).
+    """
+    bound: dict[str, Any] = dict(inner)
+    for name in _HELPERS:
+        bound[name] = njit(_calling(globals()[name], **bound))
+    return njit(_calling(classify_message, **bound)), njit(_calling(track_message, **bound))
+

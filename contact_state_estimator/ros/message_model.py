@@ -1,0 +1,168 @@
+"""The arrays the compiled per-message path takes, for one estimator and its fusion.
+
+:mod:`..compiled.message_path` reads and writes only arrays.
+:class:`MessageModel` builds, once per configuration, those that hold the
+configuration (the sample's arithmetic, the separating-axis test, the
+minimal sets, the tracker's model, the CDR strings of the task, situations
+and notes) and the buffers it writes into, and moves the tracker's state and
+the latest pose between the Python objects and the arrays:
+:meth:`load` before the compiled path runs, :meth:`store` after it.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..compiled import message_path as mp
+from ..estimation.estimator import Estimator
+from ..estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion
+from ..estimation.tracking import MAX_STEP, TIE, UNDERFLOW
+from ..io.cdr import _string
+
+#: Bytes of each output buffer: a message that would not fit is left to the Python path.
+OUT_BYTES = 1 << 16
+#: Bytes of the input buffer (a longer message is left to the Python path).
+IN_BYTES = 4096
+
+
+def _chunks(texts: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Each text as a CDR string, concatenated, and where each starts (CSR)."""
+    encoded = [_string(t) for t in texts]
+    starts = np.zeros(len(encoded) + 1, dtype=np.int64)
+    starts[1:] = np.cumsum([len(e) for e in encoded])
+    return np.frombuffer(b''.join(encoded), dtype=np.uint8).copy(), starts
+
+
+class MessageModel:
+    """The compiled path's arrays for ``estimator`` and ``fusion`` (None from :meth:`of` if it cannot run)."""
+
+    def __init__(self, estimator: Estimator, fusion: Fusion, arrays: tuple[np.ndarray, ...]) -> None:
+        self.estimator, self.fusion = estimator, fusion
+        config = estimator.config
+        s = len(estimator.names)
+        cfg_f = np.zeros(mp.CFG_F)
+        a, b, n, sign = estimator._pick
+        cfg_f[mp.SIGN] = sign
+        cfg_f[mp.BIAS:mp.BIAS + 6] = estimator._bias_six
+        cfg_f[mp.TO_TASK:mp.TO_TASK + 9] = estimator._to_task_flat
+        cfg_f[mp.EPS:mp.EPS + 3] = estimator._eps_list
+        tracker = fusion.tracker
+        if tracker is not None:
+            cfg_f[mp.MEAN_DWELL] = tracker.settings.mean_dwell
+            cfg_f[mp.LEAK] = tracker.settings.leak
+        cfg_f[mp.UNDERFLOW_AT], cfg_f[mp.TIE_AT], cfg_f[mp.MAX_STEP_AT] = UNDERFLOW, TIE, MAX_STEP
+        cfg_f[mp.POSE_TIMEOUT] = fusion.settings.pose_timeout
+        cfg_i = np.zeros(mp.CFG_I, dtype=np.int64)
+        cfg_i[mp.AXIS_A], cfg_i[mp.AXIS_B], cfg_i[mp.AXIS_N] = a, b, n
+        cfg_i[mp.CHECK_FRAME] = 1 if config.frame_id else 0
+        self.cfg_f, self.cfg_i = cfg_f, cfg_i
+        self.frame = np.frombuffer(config.frame_id.encode('utf-8'), dtype=np.uint8).copy()
+        self.separating = arrays   #: (augmented, piece_start, piece_axes, target_start, target_pieces)
+        self.subsets_t = np.ascontiguousarray(estimator._subsets_t, dtype=np.bool_)
+        self.pose = np.ones(s, dtype=np.bool_)
+        self.task = np.frombuffer(_string(config.task.name), dtype=np.uint8).copy()
+        self.names, self.starts = _chunks(list(estimator.names))
+        self.notes, self.note_starts = _chunks(['', NO_GEOMETRY, NO_POSE])
+        if tracker is not None:
+            move, per_second, prior = tracker.model
+            self.tracker_model = (np.ascontiguousarray(move), np.ascontiguousarray(per_second),
+                                  np.ascontiguousarray(prior))
+        else:
+            self.tracker_model = (np.zeros((s, s)), np.ones(s), np.ones(s) / s)
+        self.belief = np.zeros(s)
+        self.state_f = np.full(2, math.nan)
+        self.state_i = np.zeros(1, dtype=np.int64)
+        # buffers
+        self.scratch = np.zeros(1)
+        self.scratch_bytes = self.scratch.view(np.uint8)
+        self.data = np.zeros(IN_BYTES, dtype=np.uint8)
+        self.compatible = np.zeros(s, dtype=np.bool_)
+        self.fused = np.zeros(s, dtype=np.bool_)
+        self.result = np.zeros(OUT_BYTES, dtype=np.uint8)
+        self.estimate = np.zeros(OUT_BYTES, dtype=np.uint8)
+        self.out_i = np.zeros(mp.OUT_I, dtype=np.int64)
+
+    @classmethod
+    def of(cls, estimator: Estimator, fusion: Fusion) -> MessageModel | None:
+        """The model, or None where the compiled path cannot serve: no compiled loops, or outputs too long to fit."""
+        arrays = estimator.view.compiled_arrays(estimator.eps)
+        if arrays is None:
+            return None
+        names = list(estimator.names)
+        longest = (len(_string(estimator.config.task.name)) + sum(len(_string(n)) + 4 for n in names) * 2
+                   + 8 * len(names) + MAX_HEAD + 256)
+        if longest > OUT_BYTES:
+            return None
+        return cls(estimator, fusion, tuple(np.ascontiguousarray(a) for a in arrays))
+
+    def rehearsal(self) -> MessageModel:
+        """A copy to run made-up messages through: the same configuration, its own state and buffers.
+
+        The live model's arrays may be in use by the input thread meanwhile.
+        """
+        twin = copy.copy(self)
+        for name in ('cfg_f', 'cfg_i', 'pose', 'belief', 'state_f', 'state_i', 'data', 'compatible', 'fused',
+                     'result', 'estimate', 'out_i'):
+            setattr(twin, name, getattr(self, name).copy())
+        twin.scratch = np.zeros(1)
+        twin.scratch_bytes = twin.scratch.view(np.uint8)
+        return twin
+
+    @property
+    def tracking(self) -> bool:
+        """Whether the fusion tracks (the compiled path then steps the tracker too)."""
+        return self.fusion.tracker is not None
+
+    def load(self, to_situations: bool, to_estimate: bool) -> None:
+        """Before a run of the compiled path: the outputs listened to, the tracker's state and the latest pose."""
+        self.cfg_i[mp.TO_SITUATIONS] = 1 if to_situations else 0
+        fusion = self.fusion
+        tracker = fusion.tracker_to_step()   # (a reset asked for is done now)
+        self.cfg_i[mp.TO_ESTIMATE] = 1 if to_estimate and tracker is not None else 0
+        if tracker is not None:
+            self.belief[:] = tracker.belief
+            self.state_f[mp.LAST_STAMP] = math.nan if tracker.last_stamp is None else tracker.last_stamp
+            self.state_f[mp.CHANGED_AT] = math.nan if tracker.changed_at is None else tracker.changed_at
+            self.state_i[0] = tracker.estimate
+        latest = fusion.latest_pose
+        if fusion.configuration is None:
+            self.cfg_i[mp.POSE_MODE] = mp.NO_GEOMETRY_MODE
+        elif latest is None:
+            self.cfg_i[mp.POSE_MODE] = mp.NO_POSE_MODE
+        else:
+            flags, stamp = latest
+            self.cfg_f[mp.POSE_STAMP] = stamp
+            if flags is None:
+                self.cfg_i[mp.POSE_MODE] = mp.POSE_NO_FLAGS_MODE
+            else:
+                self.cfg_i[mp.POSE_MODE] = mp.POSE_FLAGS_MODE
+                self.pose[:] = flags
+
+    def store(self) -> None:
+        """After a run: the tracker's state back into the tracker (unchanged if no sample was tracked)."""
+        tracker = self.fusion.tracker
+        if tracker is None:
+            return
+        last = float(self.state_f[mp.LAST_STAMP])
+        if math.isnan(last):
+            return   # nothing was tracked since the load
+        changed = float(self.state_f[mp.CHANGED_AT])
+        tracker.belief = self.belief.copy()
+        tracker.estimate = int(self.state_i[0])
+        tracker.last_stamp = last
+        tracker.changed_at = None if math.isnan(changed) else changed
+
+    def arguments(self) -> tuple[Any, ...]:
+        """The arguments of the compiled loop that come from the model, in its order."""
+        return (self.cfg_f, self.cfg_i, self.frame, *self.separating, self.subsets_t, self.pose, self.task,
+                self.names, self.starts, self.notes, self.note_starts, self.scratch, self.scratch_bytes,
+                self.compatible, self.fused, self.result, self.estimate, self.out_i, self.belief,
+                *self.tracker_model, self.state_f, self.state_i, self.data)
+
+
+#: Bytes of an output before its strings: encapsulation, stamp, a frame_id of at most IN_BYTES, paddings.
+MAX_HEAD = 4 + 8 + IN_BYTES + 64

@@ -1,0 +1,223 @@
+"""The compiled message path: the node's Python path's bytes and tracker state, byte for byte, or a fallback.
+
+Each message goes both ways.  The Python way is what the node does for a
+wake-up of one message in every_sample: ``decode_wrench``,
+``Estimator.sample``, ``SituationsEncoder.encode_flags``,
+``Fusion.update_one`` and ``EstimateEncoder.encode_prefix``.  The compiled way
+is ``classify_message`` and ``track_message`` on a ``MessageModel``.  Where
+the compiled way hands a message back (FALLBACK), the Python way must have a
+reason to treat it apart (a status, an empty set, a pose note with an age, a
+frame that is not ASCII, values whose sum overflows), and the test then steps the compiled side's
+tracker the Python way, as the node does.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from random_tasks import random_task, random_wrenches
+
+from contact_state_estimator import compiled, load_task
+from contact_state_estimator.compiled import message_path as mp
+from contact_state_estimator.estimation.estimator import OK, Estimator, build_config
+from contact_state_estimator.estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion, FusionSettings
+from contact_state_estimator.estimation.tracking import TrackingSettings
+from contact_state_estimator.io.cdr import (
+    EstimateEncoder,
+    SituationsEncoder,
+    decode_wrench,
+    encode_wrench,
+    with_samples,
+)
+from contact_state_estimator.ros.message_model import MessageModel
+from contact_state_estimator.tasks.configuration import PlanarPose
+
+ROOT = Path(__file__).resolve().parents[2]
+GEOMETRIC = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
+
+pytestmark = pytest.mark.skipif(compiled.loops() is None, reason=f'the loops are not compiled: {compiled.status()}')
+
+
+@pytest.fixture(scope='module')
+def functions():
+    """(classify_message, track_message), compiled (numba is there: the module is skipped otherwise)."""
+    import numba
+    loops = compiled.inner_loops
+    jit = numba.njit
+    return mp.compile_with(jit, {'separating_axis_flags': jit(loops.separating_axis_flags),
+                                 'tracker_step': jit(loops.tracker_step)})
+
+
+def _run(functions, task, values, settings, messages, poses=(), resets=(), listening=(True, True)):
+    """Feed both ways ``messages`` (serialized); compare every output and the trackers' state."""
+    classify, track = functions
+    config = build_config({'task_file': 'x', **values}, loader=lambda _: task)
+    est_a, fusion_a = Estimator(config), Fusion(task, settings)
+    est_b, fusion_b = Estimator(config), Fusion(task, settings)
+    names = list(est_a.names)
+    situations, estimates = SituationsEncoder(task.name, names), EstimateEncoder(task.name, names)
+    model = MessageModel.of(est_b, fusion_b)
+    assert model is not None
+    poses = dict(poses)
+    handled = fell_back = 0
+    for k, data in enumerate(messages):
+        if k in poses:
+            for fusion in (fusion_a, fusion_b):
+                fusion.set_pose(*poses[k])
+        if k in resets:
+            fusion_a.request_reset()
+            fusion_b.request_reset()
+        model.load(*listening)
+        n = len(data)
+        model.data[:n] = np.frombuffer(data, dtype=np.uint8)
+        (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
+         task_chunk, name_chunks, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result,
+         estimate, out_i, belief, move, per_second, prior, state_f, state_i, _) = model.arguments()
+        code = classify(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start,
+                        target_pieces, subsets_t, pose, task_chunk, name_chunks, starts, scratch, scratch_bytes,
+                        compatible, fused, result, out_i)
+        # the Python way
+        try:
+            sec, nanosec, frame_id, six = decode_wrench(data)
+        except ValueError:
+            assert code == mp.FALLBACK, k
+            fell_back += 1
+            continue
+        stamp = sec + nanosec * 1e-9
+        s = est_a.sample(six, frame_id)
+        if s.status != OK or s.compatible is None or not s.compatible.any():
+            assert code == mp.FALLBACK, k
+            fell_back += 1
+            continue
+        tracked = fusion_a.update_one(s.compatible, stamp) if fusion_a.tracker is not None else None
+        if code == mp.FALLBACK:   # then only for a pose with an age note, a frame beyond ASCII, or a huge sum
+            assert (tracked is not None and tracked[2] not in ('', NO_GEOMETRY, NO_POSE)) \
+                or not frame_id.isascii() or not math.isfinite(sum(six)), k
+            if fusion_b.tracker is not None:
+                fusion_b.update_one(s.compatible, stamp)
+            fell_back += 1
+            continue
+        handled += 1
+        assert np.array_equal(compatible, s.compatible), k
+        expected = situations.encode_flags(sec, nanosec, frame_id, s.compatible, s.minimal, s.uninformative,
+                                           s.wrench) + with_samples(1)
+        if listening[0]:
+            assert bytes(result[:out_i[mp.RESULT_LENGTH]]) == expected, k
+        else:
+            assert out_i[mp.RESULT_LENGTH] == 0
+        if fusion_a.tracker is None:
+            continue
+        track(model.data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i, task_chunk,
+              name_chunks, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
+        model.store()
+        fused_a, used, note, estimated, time_in = tracked
+        tracker_a, tracker_b = fusion_a.tracker, fusion_b.tracker
+        assert np.array_equal(tracker_a.belief, tracker_b.belief), k   # bit for bit
+        assert (tracker_a.estimate, tracker_a.changed_at, tracker_a.last_stamp) == \
+               (tracker_b.estimate, tracker_b.changed_at, tracker_b.last_stamp), k
+        assert np.array_equal(fused, fused_a), k
+        prefix = estimates.encode_prefix(sec, nanosec, frame_id, estimated, float(tracker_a.belief[estimated]),
+                                         tracker_a.belief, time_in, fused_a, used, note)
+        if listening[1]:
+            assert bytes(estimate[:out_i[mp.ESTIMATE_LENGTH]]) == EstimateEncoder.finish(prefix, 1), k
+        else:
+            assert out_i[mp.ESTIMATE_LENGTH] == 0
+    return handled, fell_back
+
+
+def _messages(rng, task, eps, count, frame='block'):
+    rows = random_wrenches(rng, task, eps, count)
+    stamps = 10.0 + np.cumsum(rng.uniform(0.0, 2e-3, count))
+    out = []
+    for k, row in enumerate(rows):
+        six = [0.0] * 6
+        six[0], six[1], six[5] = (float(v) for v in row)
+        sec = int(stamps[k])
+        out.append(encode_wrench(sec, int((stamps[k] - sec) * 1e9), frame, six))
+    return out
+
+
+EPS = np.array([0.0625, 0.0625, 0.001])   #: the parameters' default epsilon
+
+
+def test_random_tasks_with_the_awkward_samples(functions):
+    rng = np.random.default_rng(12)
+    eps = np.array([0.1, 0.1, 0.05])
+    values = {'epsilon.fx': 0.1, 'epsilon.fy': 0.1, 'epsilon.tau': 0.05, 'frame_id': 'block'}
+    totals = [0, 0]
+    for trial in range(8):
+        task = random_task(rng, n_contacts=3 + trial % 2, opposed=trial % 2 == 0)
+        messages = _messages(rng, task, eps, 120)
+        messages += [encode_wrench(20, 0, 'block', [0.0] * 6),                              # everything
+                     encode_wrench(20, 1, 'block', [0.1, -0.1, 0.0, 0.0, 0.0, 0.05]),       # corner on zero
+                     encode_wrench(20, 2, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.0]),         # zero torque
+                     encode_wrench(20, 3, 'block', [math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]),     # not finite
+                     encode_wrench(20, 4, 'block', [0.0, 0.0, math.inf, 0.0, 0.0, 0.0]),     # off the plane
+                     encode_wrench(20, 5, 'block', [1e308, 1e308, 0.0, 0.0, 0.0, 0.0]),      # sum overflows
+                     encode_wrench(20, 6, 'tool', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1]),           # another frame
+                     encode_wrench(20, 7, 'blocks', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1]),         # a longer one
+                     encode_wrench(-3, 8, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1]),          # before 1970
+                     encode_wrench(20, 9, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])[:40],     # truncated
+                     b'\x00\x00\x00\x00' + encode_wrench(20, 9, 'block', [0.0] * 6)[4:],     # big-endian
+                     encode_wrench(20, 10, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])]
+        handled, fell_back = _run(functions, task, values, FusionSettings(), messages, resets={30, 31, 77})
+        totals[0] += handled
+        totals[1] += fell_back
+    assert totals[0] > 500 and totals[1] >= 8 * 6
+
+
+@pytest.mark.parametrize('frame', ['', 'b', 'ab', 'abc', 'abcd', 'a_longer_frame_id', 'sensör'])
+def test_every_frame_length_and_no_frame_check(functions, frame):
+    """The frame_id's length moves every later field's padding; '' in the parameters accepts any frame."""
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(len(frame))
+    messages = _messages(rng, task, EPS, 60, frame)
+    handled, fell_back = _run(functions, task, {'frame_id': ''}, FusionSettings(), messages)
+    if frame.isascii():
+        assert handled > 30
+    else:
+        assert handled == 0 and fell_back == 60   # the Python path checks UTF-8
+
+
+def test_poses_fresh_and_old_with_a_sensor_and_a_bias(functions):
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(5)
+    values = {'epsilon.fx': 0.2, 'epsilon.fy': 0.2, 'epsilon.tau': 0.004, 'reaction_sign': -1,
+              'bias.force': [0.1, -0.2, 0.3], 'bias.torque': [0.0, 0.0, 0.01]}
+    rows = random_wrenches(rng, task, np.array([0.2, 0.2, 0.004]), 150)
+    # raw readings whose reaction, bias removed, is each row (the sign is -1)
+    messages = [encode_wrench(1, k * 1_000_000, 'wrist', [0.1 - fx, -0.2 - fy, 0.3, 0.0, 0.0, 0.01 - tau])
+                for k, (fx, fy, tau) in enumerate(rows.tolist())]
+    poses = {20: (PlanarPose(0.0, 0.0, 0.0), 1.02),      # seated: it filters
+             60: (PlanarPose(0.03, 0.03, 0.3), 1.06),    # far from everything: only free
+             100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}      # too old: the Python path writes the note
+    handled, fell_back = _run(functions, task, values, FusionSettings(pose_timeout=0.1), messages, poses,
+                              resets={70})
+    assert handled > 50 and fell_back >= 40
+
+
+def test_nobody_listening_and_no_tracker(functions):
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(3)
+    messages = _messages(rng, task, EPS, 80)
+    for listening in ((False, True), (True, False), (False, False)):
+        assert _run(functions, task, {}, FusionSettings(), messages, listening=listening)[0] > 30
+    assert _run(functions, task, {}, FusionSettings(tracking=None), messages)[0] > 30
+
+
+def test_the_explicit_form_says_it_has_no_geometry(functions):
+    task = load_task(ROOT / 'config' / 'tasks' / 'block_in_corner_explicit.yaml')
+    rng = np.random.default_rng(8)
+    messages = _messages(rng, task, EPS, 60)
+    assert _run(functions, task, {}, FusionSettings(tracking=TrackingSettings()), messages)[0] > 20
+
+
+def test_the_pure_python_functions_agree_too():
+    """The same source run uncompiled (as the tests would where numba is missing), on a few messages."""
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(4)
+    messages = _messages(rng, task, EPS, 12)
+    assert _run((mp.classify_message, mp.track_message), task, {}, FusionSettings(), messages)[0] > 4
