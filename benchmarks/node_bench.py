@@ -55,6 +55,7 @@ Run alone: ``.venv/bin/python benchmarks/node_bench.py --cases rate --rates 1000
 from __future__ import annotations
 
 import argparse
+import contextlib
 import itertools
 import os
 from pathlib import Path
@@ -63,6 +64,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from typing import Any
 
@@ -357,6 +359,97 @@ def echo(estimates: bool = False) -> int:
     return 0
 
 
+def numba_echo(estimates: bool = False) -> int:
+    """The compiled ceiling: the node's compiled input loop's rcl calls (``ros/compiled_input.py``: wait, take,
+    publish, from numba without the GIL) with none of its work: each input's stamp written into a
+    pre-serialized result, and with ``estimates`` into a pre-serialized estimate too (the node's two outputs)."""
+    from geometry_msgs.msg import WrenchStamped
+    import numba
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from rclpy.type_support import check_is_valid_msg_type
+
+    from contact_state_estimator import compiled
+    from contact_state_estimator.io.cdr import SituationsEncoder, with_samples
+    from contact_state_estimator.ros import compiled_input
+    from contact_state_estimator.ros.node import OUTPUT_QOS, sensor_qos
+    from contact_state_msgs.msg import ContactEstimate, ContactSituations
+
+    rclpy.init()
+    node = rclpy.create_node('contact_state_estimator')
+    pubs = [node.create_publisher(ContactSituations, 'contact_situations', OUTPUT_QOS)]
+    if estimates:
+        pubs.append(node.create_publisher(ContactEstimate, 'contact_estimate', OUTPUT_QOS))
+    check_is_valid_msg_type(WrenchStamped)
+    with node.handle:
+        sub = _rclpy.Subscription(node.handle, WrenchStamped, 'wrench', sensor_qos(1000).get_c_qos_profile())
+    context = node.context.handle
+    with context:
+        guard = _rclpy.GuardCondition(context)
+    wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context)
+    buffers = compiled_input.SerializedBuffers()
+    encoder = SituationsEncoder('echo', ['free'])
+    templates = [encoder.encode_prefix(0, 0, 'block', [0], [0], False, [0.0] * 3) + with_samples(1),
+                 estimate_template()][:len(pubs)]
+    outputs = np.zeros((2, len(templates[-1]) + len(templates[0])), dtype=np.uint8)
+    for row, template in enumerate(templates):
+        outputs[row, :len(template)] = np.frombuffer(template, dtype=np.uint8)
+        buffers.outputs[row, 0] = outputs[row].ctypes.data
+        buffers.outputs[row, 1] = len(template)
+    generation = np.zeros(1, dtype=np.int64)
+    loop = numba.njit(nogil=True)(compiled._calling(_numba_echo_loop, **compiled_input.rcl_functions()))
+    handles = (sub, guard, wait_set, *(p.handle for p in pubs))
+    publishers = np.array([p.handle.pointer for p in pubs] + [0] * (2 - len(pubs)), dtype=np.uint64)
+    stop = threading.Event()
+
+    def serve() -> None:
+        with contextlib.ExitStack() as held:
+            for handle in handles:
+                held.enter_context(handle)
+            while not stop.is_set() and node.context.ok():
+                loop(wait_set.pointer, sub.pointer, guard.pointer, publishers, len(pubs), buffers.message,
+                     buffers.info, buffers.outputs, outputs, generation, 0, 100_000_000)
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        stop.set()
+        generation[0] += 1
+        with guard:
+            guard.trigger_guard_condition()
+        thread.join(2.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _numba_echo_loop(wait_set: int, subscription: int, guard: int, publishers: np.ndarray, count: int,
+                     message: np.ndarray, info: np.ndarray, serialized: np.ndarray, outputs: np.ndarray,
+                     generation: np.ndarray, expected: int, timeout: int) -> int:
+    """:func:`numba_echo`'s loop (compiled there): until the generation changes or a wait times out."""
+    taken = 0
+    while generation[0] == expected:
+        clear(wait_set)
+        add_subscription(wait_set, subscription, 0)
+        add_guard(wait_set, guard, 0)
+        if wait(wait_set, timeout) != 0:
+            return taken
+        while take(subscription, message.ctypes.data, info.ctypes.data, 0) == 0:
+            taken += 1
+            for k in range(count):   # the input's stamp (bytes 4-12) into each output
+                copy(outputs[k].ctypes.data + 4, message[0] + 4, 8)
+                publish(publishers[k], serialized.ctypes.data + 64 * k, 0)
+    return taken
+
+
+# the names _numba_echo_loop calls (bound to rcl's functions by numba_echo)
+clear = add_subscription = add_guard = wait = take = publish = copy = None
+
+
 C_ECHO_SOURCE = ROOT / 'benchmarks' / 'c_echo.c'
 C_RECEIVER_SOURCE = ROOT / 'benchmarks' / 'c_receiver.c'
 C_PUBLISHER_SOURCE = ROOT / 'benchmarks' / 'c_publisher.c'
@@ -471,7 +564,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
              compiled: bool = True, lean: bool = True, receiver: str = 'python',
              publisher: str = 'python', echo_estimates: bool = False, compiled_input: bool = True) -> dict[str, Any]:
-    """One run; ``target`` is 'node', 'echo' or 'c_echo'; ``tracking`` False runs the node without its tracker;
+    """One run; ``target`` is 'node', 'echo', 'c_echo' or 'numba_echo' (the compiled loop's rcl calls alone); ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).  The echoes
     publish one result per input; with ``echo_estimates`` also a pre-serialized estimate on contact_estimate
     (the node's two outputs; the receiver then takes both).
@@ -527,6 +620,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                    '-p', f'{LATENCY_PARAMETER}:={wakeup_us}', '--log-level', 'warn']
     elif target == 'c_echo':
         command = c_echo_command(Path(tempfile.mkdtemp()), echo_estimates)
+    elif target == 'numba_echo':
+        command = [sys.executable, __file__, '--numba-echo'] + (['--estimates'] if echo_estimates else [])
     else:
         command = [sys.executable, __file__, '--echo'] + (['--estimates'] if echo_estimates else [])
     node_env = dict(env)
@@ -537,7 +632,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         node_env[OPT_OUT_ENV] = 'off'
     elif fastdds != 'default':
         node_env[PROFILES_ENV] = fastdds
-    elif target in ('echo', 'c_echo'):   # the ceilings run under the profile the node would choose
+    elif target in ('echo', 'c_echo', 'numba_echo'):   # the ceilings run under the profile the node would choose
         apply_profile(node_env)
     held = CpuLatencyRequest()   # the echoes' request: the node makes its own
     if wakeup_us >= 0 and target != 'node':
@@ -1002,7 +1097,8 @@ def section_c_echo(duration: float, rates: tuple[float, ...], repeats: int) -> l
         return lines + [f'Not run: {exc}', '']
     arms = {'c_echo': {'target': 'c_echo'}, 'echo': {'target': 'echo'},
             'c_echo, two outputs': {'target': 'c_echo', 'echo_estimates': True},
-            'echo, two outputs': {'target': 'echo', 'echo_estimates': True}, 'node': {'target': 'node'}}
+            'echo, two outputs': {'target': 'echo', 'echo_estimates': True},
+            'numba echo, two outputs': {'target': 'numba_echo', 'echo_estimates': True}, 'node': {'target': 'node'}}
     for rate in rates:
         lines += _interleaved(rate, duration, repeats, arms)
     return lines
@@ -1174,12 +1270,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, echo
     parser.add_argument('--online', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, not lean
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
+    parser.add_argument('--numba-echo', action='store_true', help=argparse.SUPPRESS)   # internal: compiled echo
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
         return receive(args.receive, idle=3.0, estimates=args.estimates, lean=not args.online)
     if args.echo:
         return echo(args.estimates)
+    if args.numba_echo:
+        return numba_echo(args.estimates)
     if args.set_params:
         return set_params(*args.set_params)
     print('\n'.join(section_node(args.duration, tuple(args.rates), args.repeats, tuple(args.cases), args.long)))

@@ -26,6 +26,8 @@ for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True
                       ('echo two', dict(target='echo', echo_estimates=True)),
                       ('profile', dict(target='node', fastdds='off')),
                       ('numpy', dict(target='node', compiled=False)),
+                      ('python loop', dict(target='node', compiled_input=False)),
+                      ('numba echo two', dict(target='numba_echo', echo_estimates=True)),
                       ('old harness', dict(target='node', lean=False))):
     r = nb.run_case(500.0, 1.0, **kwargs)
     out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
@@ -76,7 +78,8 @@ def test_node_benchmark_smoke():
     node, lean, echo, profile, numpy = out['node'], out['lean'], out['echo'], out['profile'], out['numpy']
     old = out['old harness']   # the harness of the earlier figures (message objects, results read on arrival)
     two = out['echo two']   # the echo with the node's two outputs: a result and an estimate per input
-    for r in (node, lean, echo, two, profile, numpy, old):   # 500 inputs fit in the queues: all accounted for
+    python_loop, numba_two = out['python loop'], out['numba echo two']
+    for r in (node, lean, echo, two, profile, numpy, old, python_loop, numba_two):   # all 500 accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
         # the timed inputs began once the receiver had results: the warm-ups went on until then
@@ -88,6 +91,8 @@ def test_node_benchmark_smoke():
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
     assert echo['node_received'] == -1   # the echo has no diagnostics
     assert echo['estimates'] == 0 and 500 <= two['estimates'] <= 500 + two['warm_ups']   # (and the warm-ups')
+    assert 500 <= numba_two['estimates'] <= 500 + numba_two['warm_ups']   # the compiled echo, both outputs too
+    assert python_loop['node_received'] == 500 and python_loop['loops'] == out['status']
     for r in (node, lean, profile, numpy, old):   # the node's samples per input wake-up, from its diagnostics
         assert r['per_wakeup'] >= 1.0, r['per_wakeup']
     assert echo['per_wakeup'] != echo['per_wakeup']   # nan: the echo does not say

@@ -88,34 +88,40 @@ def _build() -> Loaded:
     if loops is None:
         return Loaded(None, None, None, f'the Python path (inner loops: {compiled.status()})')
     try:
-        import llvmlite.binding as llvm
         import numba
-        from numba import types
-
-        for library in ('librcutils.so', 'librcl.so'):
-            llvm.load_library_permanently(library)
-        u64, i32, i64 = types.uint64, types.int32, types.int64
-        steady = types.ExternalFunction('rcutils_steady_time_now', i32(u64))
-        clear = types.ExternalFunction('rcl_wait_set_clear', i32(u64))
-        add_subscription = types.ExternalFunction('rcl_wait_set_add_subscription', i32(u64, u64, u64))
-        add_guard = types.ExternalFunction('rcl_wait_set_add_guard_condition', i32(u64, u64, u64))
-        wait = types.ExternalFunction('rcl_wait', i32(u64, i64))
-        take = types.ExternalFunction('rcl_take_serialized_message', i32(u64, u64, u64, u64))
-        publish = types.ExternalFunction('rcl_publish_serialized_message', i32(u64, u64, u64))
-        copy = types.ExternalFunction('memcpy', u64(u64, u64, u64))
 
         def jit(function: Any) -> Any:
             return numba.njit(cache=True, nogil=True)(function)
         inner = compiled.inner_loops
         classify, track = mp.compile_with(jit, {'separating_axis_flags': jit(inner.separating_axis_flags),
                                                 'tracker_step': jit(inner.tracker_step)})
-        externals = dict(steady=steady, clear=clear, add_subscription=add_subscription, add_guard=add_guard,
-                         wait=wait, take=take, publish=publish, copy=copy, classify_message=classify,
-                         track_message=track)
-        serve_loop = jit(compiled._calling(serve, **externals))
+        serve_loop = jit(compiled._calling(serve, **rcl_functions(), classify_message=classify,
+                                           track_message=track))
     except Exception as exc:  # noqa: BLE001 - any failure leaves the Python path working
         return Loaded(None, None, None, f'the Python path (the compiled input failed to build: {exc})')
     return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)')
+
+
+def rcl_functions() -> dict[str, Any]:
+    """The C functions :func:`serve` calls, by the names it calls them, as numba external functions.
+
+    Pointers are passed as uint64.  Loads librcutils and librcl (from the
+    loader's path) so that numba can link them.
+    """
+    import llvmlite.binding as llvm
+    from numba import types
+
+    for library in ('librcutils.so', 'librcl.so'):
+        llvm.load_library_permanently(library)
+    u64, i32, i64 = types.uint64, types.int32, types.int64
+    return dict(steady=types.ExternalFunction('rcutils_steady_time_now', i32(u64)),
+                clear=types.ExternalFunction('rcl_wait_set_clear', i32(u64)),
+                add_subscription=types.ExternalFunction('rcl_wait_set_add_subscription', i32(u64, u64, u64)),
+                add_guard=types.ExternalFunction('rcl_wait_set_add_guard_condition', i32(u64, u64, u64)),
+                wait=types.ExternalFunction('rcl_wait', i32(u64, i64)),
+                take=types.ExternalFunction('rcl_take_serialized_message', i32(u64, u64, u64, u64)),
+                publish=types.ExternalFunction('rcl_publish_serialized_message', i32(u64, u64, u64)),
+                copy=types.ExternalFunction('memcpy', u64(u64, u64, u64)))
 
 
 def loaded() -> Loaded:

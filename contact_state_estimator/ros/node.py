@@ -322,10 +322,9 @@ class ContactStateEstimatorNode(Node):
                                   hold=(self._output_raw, self._estimate_raw))
         self._buffers = compiled_input.SerializedBuffers()
         self._run_times = compiled_input.RunTimes()
-        if compiled_input.loaded().serve is not None:
-            self._input.compiled = self._serve_compiled
         self.get_logger().info(self._describe('started with'))
         self._input.coalesce = float(values['input.coalesce'])
+        self._arm_compiled()
         self._request_start_latency(int(values[LATENCY]))
         # Last: nothing may answer before the node is whole.  The rehearsal runs after the input thread
         # is up (starting it evicts what the rehearsal warms) and before it takes its first message.
@@ -465,6 +464,7 @@ class ContactStateEstimatorNode(Node):
         task_changed = pending.task is not self._config.task
         self._config, self._snapshot = pending, snapshot
         self._input.coalesce = float(pending.values['input.coalesce'])
+        self._arm_compiled()
         self._input.poke()
         self._arm_markers()
         if task_changed:
@@ -563,6 +563,13 @@ class ContactStateEstimatorNode(Node):
         if held is not None:
             self._send(held() if to_situations else None,
                        held_estimate() if to_estimate and held_estimate is not None else None, samples)
+
+    def _arm_compiled(self) -> None:
+        """Let the input thread run the compiled loop where it can serve, and elsewhere not even ask it."""
+        snapshot = self._snapshot
+        can = (compiled_input.loaded().serve is not None and snapshot.model is not None and snapshot.every_sample
+               and snapshot.view is None and self._input.coalesce <= 0 and self._tare is None)
+        self._input.compiled = self._serve_compiled if can else None
 
     def _serve_compiled(self, subscription: Any, wait_set: Any, guard: Any) -> bool:
         """Serve the input in the compiled loop (``ros/compiled_input.py``) until it returns.
@@ -818,6 +825,7 @@ class ContactStateEstimatorNode(Node):
         finally:
             with self._tare_lock:
                 self._tare = None
+            self._arm_compiled()
         return response
 
     def _tare_once(self) -> tuple[bool, str]:
@@ -828,6 +836,7 @@ class ContactStateEstimatorNode(Node):
             if self._tare is not None:
                 return False, 'a tare is already running'
             self._tare = collector
+        self._arm_compiled()
         self._input.poke()   # the Python path feeds the tare
         deadline = time.monotonic() + float(config.values['tare.timeout'])
         while True:
