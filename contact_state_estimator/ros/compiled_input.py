@@ -65,7 +65,6 @@ CLASSIFIED, UNINFORMATIVE, PUBLISHED, UNSENT, WAKEUPS, RETURN_CODE = (
 TOTAL, MAXIMUM = 0, 1
 
 
-
 @dataclass(frozen=True)
 class Loaded:
     """The compiled loop and the message path it runs (None each where unavailable), and why."""

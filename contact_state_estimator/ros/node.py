@@ -564,24 +564,27 @@ class ContactStateEstimatorNode(Node):
             self._send(held() if to_situations else None,
                        held_estimate() if to_estimate and held_estimate is not None else None, samples)
 
+    def _compiled_can_serve(self, snapshot: _Snapshot) -> bool:
+        """Whether the compiled loop can serve ``snapshot`` now: every_sample, no tare, markers or coalescing."""
+        return (snapshot.model is not None and snapshot.every_sample and snapshot.view is None
+                and self._input.coalesce <= 0 and self._tare is None)
+
     def _arm_compiled(self) -> None:
         """Let the input thread run the compiled loop where it can serve, and elsewhere not even ask it."""
-        snapshot = self._snapshot
-        can = (compiled_input.loaded().serve is not None and snapshot.model is not None and snapshot.every_sample
-               and snapshot.view is None and self._input.coalesce <= 0 and self._tare is None)
+        can = compiled_input.loaded().serve is not None and self._compiled_can_serve(self._snapshot)
         self._input.compiled = self._serve_compiled if can else None
 
     def _serve_compiled(self, subscription: Any, wait_set: Any, guard: Any) -> bool:
         """Serve the input in the compiled loop (``ros/compiled_input.py``) until it returns.
 
         False (serving nothing) where the Python path must serve: on_change, a
-        tare running, markers, or ``input.coalesce``.
+        tare running, markers, or ``input.coalesce`` (checked again here: a
+        parameter set swaps the snapshot before it re-arms the input).
         """
         snapshot = self._snapshot
         model = snapshot.model
         wrench_input = self._input
-        if (model is None or not snapshot.every_sample or self._tare is not None or snapshot.view is not None
-                or wrench_input.coalesce > 0):
+        if model is None or not self._compiled_can_serve(snapshot):
             return False
         expected = int(wrench_input.generation[0])
         now = time.monotonic()
