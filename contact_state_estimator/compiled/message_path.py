@@ -44,6 +44,12 @@ SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE
 OUT_I = 8
 # state_f: the tracker's (NaN for None)
 LAST_STAMP, CHANGED_AT = 0, 1
+# run_f, run_i: on_change's run (OutputPolicy's state), the held result and whether each output is published
+MAX_PERIOD, LAST_EMISSION = 0, 1
+RUN_F = 2
+ON_CHANGE, KEY_SET, PENDING, KEY_ESTIMATE, HELD_LENGTH, HELD_ESTIMATE_LENGTH, SEND_SITUATIONS, SEND_ESTIMATE = (
+    range(8))
+RUN_I = 8
 
 
 def _align(out: np.ndarray, pos: int, size: int) -> int:
@@ -284,6 +290,62 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     out_i[ESTIMATE_LENGTH] = _put_u32(out, _align(out, pos, 4), 1)
 
 
+def run_step(compatible: np.ndarray, fused: np.ndarray, estimate: int, tracking: bool, now: float,
+             run_f: np.ndarray, run_i: np.ndarray, key: np.ndarray) -> tuple[int, int]:
+    """on_change: :meth:`.OutputPolicy.step` for one classified input; (held, now) samples to publish.
+
+    ``held``: publish the run's held result first, standing for that many
+    inputs (0: not).  ``now``: publish this input's result, standing for that
+    many (0: hold it instead).  The run's key is the compatible set, and
+    with tracking the fused set and the estimate (``key``: the two sets,
+    ``run_i[KEY_ESTIMATE]``).
+    """
+    s = compatible.shape[0]
+    same = run_i[KEY_SET] == 1
+    if same:
+        for j in range(s):
+            if key[j] != compatible[j]:
+                same = False
+                break
+    if same and tracking:
+        if run_i[KEY_ESTIMATE] != estimate:
+            same = False
+        else:
+            for j in range(s):
+                if key[s + j] != fused[j]:
+                    same = False
+                    break
+    if not same:   # a new run: close the old one (if it has unpublished inputs), publish this input at once
+        held = run_i[PENDING]
+        for j in range(s):
+            key[j] = compatible[j]
+            key[s + j] = fused[j] and tracking
+        run_i[KEY_ESTIMATE] = estimate if tracking else 0
+        run_i[KEY_SET] = 1
+        run_i[PENDING] = 0
+        run_f[LAST_EMISSION] = now
+        return held, 1
+    run_i[PENDING] += 1
+    if now - run_f[LAST_EMISSION] >= run_f[MAX_PERIOD]:
+        count = run_i[PENDING]
+        run_i[PENDING] = 0
+        run_f[LAST_EMISSION] = now
+        return 0, count
+    return 0, 0
+
+
+def set_samples(out: np.ndarray, length: int, samples: int) -> None:
+    """The ``samples`` field of the message ``out[:length]`` (its last four bytes, as both outputs end)."""
+    _put_u32(out, length - 4, samples)
+
+
+def hold(source: np.ndarray, length: int, held: np.ndarray) -> int:
+    """Copy the message ``source[:length]`` into ``held``; its length."""
+    for k in range(length):
+        held[k] = source[k]
+    return length
+
+
 #: The helpers, in the order they are compiled (each may call those before it).
 _HELPERS = ('_align', '_put_u32', '_put_f64', '_put_chunk', '_put_names', '_u32', '_f64', '_head', '_put_task')
 
@@ -299,4 +361,11 @@ def compile_with(njit: Callable[[Callable[..., Any]], Any], inner: dict[str, Any
     for name in _HELPERS:
         bound[name] = njit(_calling(globals()[name], **bound))
     return njit(_calling(classify_message, **bound)), njit(_calling(track_message, **bound))
+
+
+def compile_run_with(njit: Callable[[Callable[..., Any]], Any]) -> dict[str, Any]:
+    """The on_change helpers the loop calls, compiled by ``njit``, by name."""
+    put = njit(_put_u32)
+    return {'run_step': njit(run_step), 'set_samples': njit(_calling(set_samples, _put_u32=put)),
+            'hold': njit(hold)}
 

@@ -95,6 +95,14 @@ class OutputPolicy:
         """Inputs of the current run not yet published."""
         return self._pending
 
+    def state(self) -> tuple[bytes | None, int, float]:
+        """The current run: its key (None before the first input), its unpublished inputs, the last emission's time."""
+        return self._key, self._pending, self._last
+
+    def restore(self, key: bytes | None, pending: int, last: float) -> None:
+        """Continue the run that :meth:`state` gave (the compiled input loop ran it meanwhile)."""
+        self._key, self._pending, self._last = key, pending, last
+
     def reset(self) -> None:
         """Forget the current run (a new configuration starts a new one)."""
         self._key, self._pending, self._last = None, 0, -np.inf

@@ -21,8 +21,12 @@ handles rclpy made).  It hands control back to Python:
   into the tracker;
 - on an rcl error (raised in the input thread, as the Python path would).
 
-It serves every_sample without a tare, markers or ``input.coalesce``; the
-Python path serves the rest, with the same results byte for byte.  It needs
+It serves both output modes, without a tare, markers or ``input.coalesce``;
+the Python path serves the rest, with the same results byte for byte.  In
+on_change it runs the output policy's run itself (:func:`..compiled.message_path.run_step`):
+each input is classified, tracked and encoded, then published at once, held
+as the run's latest result, or published after the held one, and the run
+goes back into the :class:`.OutputPolicy` on return.  It needs
 numba; ``CONTACT_STATE_ESTIMATOR_COMPILED_INPUT=off`` turns it off alone, and
 ``CONTACT_STATE_ESTIMATOR_COMPILED=off`` with the other compiled loops.
 """
@@ -94,8 +98,11 @@ def _build() -> Loaded:
         inner = compiled.inner_loops
         classify, track = mp.compile_with(jit, {'separating_axis_flags': jit(inner.separating_axis_flags),
                                                 'tracker_step': jit(inner.tracker_step)})
-        serve_loop = jit(compiled._calling(serve, **rcl_functions(), classify_message=classify,
-                                           track_message=track))
+        rcl = rcl_functions()
+        run = mp.compile_run_with(jit)
+        send_one = jit(compiled._calling(send, publish=rcl['publish'], set_samples=run['set_samples']))
+        serve_loop = jit(compiled._calling(serve, **rcl, **run, classify_message=classify, track_message=track,
+                                           send=send_one))
     except Exception as exc:  # noqa: BLE001 - any failure leaves the Python path working
         return Loaded(None, None, None, f'the Python path (the compiled input failed to build: {exc})')
     return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)')
@@ -149,7 +156,8 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
           notes: np.ndarray, note_starts: np.ndarray, scratch: np.ndarray, scratch_bytes: np.ndarray,
           compatible: np.ndarray, fused: np.ndarray, result: np.ndarray, estimate: np.ndarray,
           out_i: np.ndarray, belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
-          state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray) -> int:
+          state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray, run_f: np.ndarray, run_i: np.ndarray,
+          key: np.ndarray, held_result: np.ndarray, held_estimate: np.ndarray) -> int:
     """Serve the subscription until a reason to return (CHANGED, DUE, IDLE, FALLBACK, ERROR); compiled only.
 
     The handles are rcl pointers (rclpy's ``.pointer``).  ``message`` is an
@@ -203,6 +211,28 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
             seconds = (now[1] - now[0]) * 1e-9
             times[TOTAL] += seconds
             times[MAXIMUM] = max(times[MAXIMUM], seconds)
+            if run_i[mp.ON_CHANGE]:   # the tracker first: its estimate and fused set are part of the run's key
+                if tracking:
+                    track_message(data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,
+                                  task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
+                close, samples = run_step(compatible, fused, state_i[0], tracking, now[1] * 1e-9, run_f, run_i, key)
+                if close > 0:
+                    code = send(results, estimates, outputs, held_result, run_i[mp.HELD_LENGTH], held_estimate,
+                                run_i[mp.HELD_ESTIMATE_LENGTH], close, run_i, counters)
+                    if code != RCL_RET_OK:
+                        return ERROR
+                if samples > 0:
+                    code = send(results, estimates, outputs, result, out_i[mp.RESULT_LENGTH], estimate,
+                                out_i[mp.ESTIMATE_LENGTH] if tracking else 0, samples, run_i, counters)
+                    if code != RCL_RET_OK:
+                        return ERROR
+                else:   # the run goes on: this input is its result so far
+                    run_i[mp.HELD_LENGTH] = hold(result, out_i[mp.RESULT_LENGTH], held_result)
+                    run_i[mp.HELD_ESTIMATE_LENGTH] = (hold(estimate, out_i[mp.ESTIMATE_LENGTH], held_estimate)
+                                                      if tracking else 0)
+                counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
+                counters[CLASSIFIED] += 1
+                continue
             if cfg_i[mp.TO_SITUATIONS]:   # published before the tracker runs, as on the Python path
                 outputs[0, 0] = result.ctypes.data
                 outputs[0, 1] = out_i[mp.RESULT_LENGTH]
@@ -229,6 +259,31 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
                         return ERROR
 
 
+def send(results: int, estimates: int, outputs: np.ndarray, result: np.ndarray, result_length: int,
+         estimate: np.ndarray, estimate_length: int, samples: int, run_i: np.ndarray, counters: np.ndarray) -> int:
+    """on_change: publish one result standing for ``samples`` (where listened to), and its estimate (if any)."""
+    if run_i[mp.SEND_SITUATIONS]:
+        set_samples(result, result_length, samples)
+        outputs[0, 0] = result.ctypes.data
+        outputs[0, 1] = result_length
+        code = publish(results, outputs.ctypes.data, 0)
+        if code != RCL_RET_OK:
+            counters[RETURN_CODE] = code
+            return int(code)
+        counters[PUBLISHED] += 1
+    else:
+        counters[UNSENT] += 1
+    if run_i[mp.SEND_ESTIMATE] and estimate_length > 0:
+        set_samples(estimate, estimate_length, samples)
+        outputs[1, 0] = estimate.ctypes.data
+        outputs[1, 1] = estimate_length
+        code = publish(estimates, outputs.ctypes.data + 64, 0)
+        if code != RCL_RET_OK:
+            counters[RETURN_CODE] = code
+            return int(code)
+    return RCL_RET_OK
+
+
 # placeholders for the names serve() calls (bound to compiled functions by _build)
 steady: Any = None
 clear: Any = None
@@ -240,6 +295,9 @@ publish: Any = None
 copy: Any = None
 classify_message: Any = None
 track_message: Any = None
+run_step: Any = None
+set_samples: Any = None
+hold: Any = None
 
 
 class _Allocator(ctypes.Structure):
@@ -323,7 +381,7 @@ def rehearse(model: MessageModel, messages: list[bytes]) -> None:
         model.data[:n] = np.frombuffer(data[:n], dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
          task, names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate,
-         out_i, belief, move, per_second, prior, state_f, state_i, _) = model.arguments()
+         out_i, belief, move, per_second, prior, state_f, state_i, *_) = model.arguments()
         if functions.classify_message(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes,
                                       target_start, target_pieces, subsets_t, pose, task, names, starts, scratch,
                                       scratch_bytes, compatible, fused, result, out_i) == mp.HANDLED and tracking:
@@ -340,12 +398,14 @@ def warm(task_file: str) -> str:
     """
     from ..estimation.estimator import Estimator, build_config
     from ..estimation.fusion import Fusion, FusionSettings
+    from ..estimation.output import OutputPolicy
+    from ..estimation.parameters import EVERY_SAMPLE
     from ..io.cdr import encode_wrench
     from ..tasks.taskfile import load_task
 
     task = load_task(task_file)
     estimator = Estimator(build_config({'task_file': task_file}, loader=lambda _: task))
-    model = MessageModel.of(estimator, Fusion(task, FusionSettings()))
+    model = MessageModel.of(estimator, Fusion(task, FusionSettings()), OutputPolicy(EVERY_SAMPLE, 0.1))
     if model is not None:
         rehearse(model, [encode_wrench(0, 0, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])])
     return loaded().status

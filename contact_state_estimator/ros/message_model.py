@@ -4,24 +4,27 @@
 :class:`MessageModel` builds, once per configuration, those that hold the
 configuration (the sample's arithmetic, the separating-axis test, the
 minimal sets, the tracker's model, the CDR strings of the task, situations
-and notes) and the buffers it writes into, and moves the tracker's state and
-the latest pose between the Python objects and the arrays:
-:meth:`load` before the compiled path runs, :meth:`store` after it.
+and notes) and the buffers it writes into, and moves the tracker's state,
+the latest pose and on_change's run (the output policy's state and the held
+result) between the Python objects and the arrays: :meth:`load` before the
+compiled path runs, :meth:`store` after it.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ..compiled import message_path as mp
 from ..estimation.estimator import Estimator
 from ..estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion
+from ..estimation.output import OutputPolicy
+from ..estimation.parameters import ON_CHANGE
 from ..estimation.tracking import MAX_STEP, TIE, UNDERFLOW
-from ..io.cdr import _string
+from ..io.cdr import EstimateEncoder, _string
 
 #: Bytes of each output buffer: a message that would not fit is left to the Python path.
 OUT_BYTES = 1 << 16
@@ -37,11 +40,16 @@ def _chunks(texts: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     return np.frombuffer(b''.join(encoded), dtype=np.uint8).copy(), starts
 
 
-class MessageModel:
-    """The compiled path's arrays for ``estimator`` and ``fusion`` (None from :meth:`of` if it cannot run)."""
+#: What the Python path holds of an on_change run: its result (or estimate) without ``samples``, encoded on call.
+Held = Callable[[], bytes] | None
 
-    def __init__(self, estimator: Estimator, fusion: Fusion, arrays: tuple[np.ndarray, ...]) -> None:
-        self.estimator, self.fusion = estimator, fusion
+
+class MessageModel:
+    """The compiled path's arrays for an estimator, its fusion and output policy (None from :meth:`of`: cannot run)."""
+
+    def __init__(self, estimator: Estimator, fusion: Fusion, policy: OutputPolicy,
+                 arrays: tuple[np.ndarray, ...]) -> None:
+        self.estimator, self.fusion, self.policy = estimator, fusion, policy
         config = estimator.config
         s = len(estimator.names)
         cfg_f = np.zeros(mp.CFG_F)
@@ -85,9 +93,18 @@ class MessageModel:
         self.result = np.zeros(OUT_BYTES, dtype=np.uint8)
         self.estimate = np.zeros(OUT_BYTES, dtype=np.uint8)
         self.out_i = np.zeros(mp.OUT_I, dtype=np.int64)
+        # on_change's run
+        self.run_f = np.zeros(mp.RUN_F)
+        self.run_f[mp.MAX_PERIOD] = policy.max_period
+        self.run_f[mp.LAST_EMISSION] = -math.inf
+        self.run_i = np.zeros(mp.RUN_I, dtype=np.int64)
+        self.run_i[mp.ON_CHANGE] = 1 if policy.mode == ON_CHANGE else 0
+        self.key = np.zeros(2 * s, dtype=np.bool_)
+        self.held_result = np.zeros(OUT_BYTES, dtype=np.uint8)
+        self.held_estimate = np.zeros(OUT_BYTES, dtype=np.uint8)
 
     @classmethod
-    def of(cls, estimator: Estimator, fusion: Fusion) -> MessageModel | None:
+    def of(cls, estimator: Estimator, fusion: Fusion, policy: OutputPolicy) -> MessageModel | None:
         """The model, or None where the compiled path cannot serve: no compiled loops, or outputs too long to fit."""
         arrays = estimator.view.compiled_arrays(estimator.eps)
         if arrays is None:
@@ -97,7 +114,7 @@ class MessageModel:
                    + 8 * len(names) + MAX_HEAD + 256)
         if longest > OUT_BYTES:
             return None
-        return cls(estimator, fusion, tuple(np.ascontiguousarray(a) for a in arrays))
+        return cls(estimator, fusion, policy, tuple(np.ascontiguousarray(a) for a in arrays))
 
     def rehearsal(self) -> MessageModel:
         """A copy to run made-up messages through: the same configuration, its own state and buffers.
@@ -106,7 +123,7 @@ class MessageModel:
         """
         twin = copy.copy(self)
         for name in ('cfg_f', 'cfg_i', 'pose', 'belief', 'state_f', 'state_i', 'data', 'compatible', 'fused',
-                     'result', 'estimate', 'out_i'):
+                     'result', 'estimate', 'out_i', 'run_f', 'run_i', 'key', 'held_result', 'held_estimate'):
             setattr(twin, name, getattr(self, name).copy())
         twin.scratch = np.zeros(1)
         twin.scratch_bytes = twin.scratch.view(np.uint8)
@@ -117,12 +134,33 @@ class MessageModel:
         """Whether the fusion tracks (the compiled path then steps the tracker too)."""
         return self.fusion.tracker is not None
 
-    def load(self, to_situations: bool, to_estimate: bool) -> None:
-        """Before a run of the compiled path: the outputs listened to, the tracker's state and the latest pose."""
-        self.cfg_i[mp.TO_SITUATIONS] = 1 if to_situations else 0
+    @property
+    def on_change(self) -> bool:
+        """Whether the output mode is on_change."""
+        return bool(self.run_i[mp.ON_CHANGE])
+
+    def load(self, to_situations: bool, to_estimate: bool, held: Held = None, held_estimate: Held = None) -> bool:
+        """Before a run of the compiled path: the outputs listened to, the tracker's state and the latest pose.
+
+        In on_change, also the policy's run and the result the run holds
+        (``held``, ``held_estimate``: the node's).  Each input is then
+        encoded whether or not its topic is listened to, as it may be held
+        and published later.  False (and nothing to run) if the held result
+        does not fit the arrays (a frame_id longer than the input buffer).
+        """
         fusion = self.fusion
         tracker = fusion.tracker_to_step()   # (a reset asked for is done now)
-        self.cfg_i[mp.TO_ESTIMATE] = 1 if to_estimate and tracker is not None else 0
+        estimating = to_estimate and tracker is not None
+        if self.on_change:
+            if not self._load_run(held, held_estimate, tracker is not None):
+                return False
+            self.run_i[mp.SEND_SITUATIONS] = 1 if to_situations else 0
+            self.run_i[mp.SEND_ESTIMATE] = 1 if estimating else 0
+            self.cfg_i[mp.TO_SITUATIONS] = 1
+            self.cfg_i[mp.TO_ESTIMATE] = 1 if tracker is not None else 0
+        else:
+            self.cfg_i[mp.TO_SITUATIONS] = 1 if to_situations else 0
+            self.cfg_i[mp.TO_ESTIMATE] = 1 if estimating else 0
         if tracker is not None:
             self.belief[:] = tracker.belief
             self.state_f[mp.LAST_STAMP] = math.nan if tracker.last_stamp is None else tracker.last_stamp
@@ -141,9 +179,60 @@ class MessageModel:
             else:
                 self.cfg_i[mp.POSE_MODE] = mp.POSE_FLAGS_MODE
                 self.pose[:] = flags
+        return True
 
-    def store(self) -> None:
-        """After a run: the tracker's state back into the tracker (unchanged if no sample was tracked)."""
+    def _load_run(self, held: Held, held_estimate: Held, tracking: bool) -> bool:
+        key, pending, last = self.policy.state()
+        s = self.compatible.shape[0]
+        self.run_i[mp.KEY_SET] = 0 if key is None else 1
+        if key is not None:   # compatible.tobytes(), then with tracking fused.tobytes() and the estimate's 4 bytes
+            self.key[:s] = np.frombuffer(key[:s], dtype=np.bool_)
+            self.key[s:] = np.frombuffer(key[s:2 * s], dtype=np.bool_) if tracking else False
+            self.run_i[mp.KEY_ESTIMATE] = int.from_bytes(key[2 * s:], 'little') if tracking else 0
+        self.run_i[mp.PENDING] = pending
+        self.run_f[mp.LAST_EMISSION] = last
+        if held is None or held == self.held_situations:   # nothing held, or what the loop held itself
+            return True
+        result = held() + b'\0\0\0\0'   # the Python path's: encoded now, with room for samples
+        estimate = EstimateEncoder.finish(held_estimate(), 1) if held_estimate is not None else b''
+        if len(result) > OUT_BYTES or len(estimate) > OUT_BYTES:
+            return False
+        self.held_result[:len(result)] = np.frombuffer(result, dtype=np.uint8)
+        self.held_estimate[:len(estimate)] = np.frombuffer(estimate, dtype=np.uint8)
+        self.run_i[mp.HELD_LENGTH], self.run_i[mp.HELD_ESTIMATE_LENGTH] = len(result), len(estimate)
+        return True
+
+    def held_situations(self) -> bytes:
+        """The run's held result, without ``samples`` (what the node holds after :meth:`store`)."""
+        return self.held_result[:int(self.run_i[mp.HELD_LENGTH]) - 4].tobytes()
+
+    def held_estimate_prefix(self) -> bytes:
+        """The held result's estimate, without ``samples``."""
+        return self.held_estimate[:int(self.run_i[mp.HELD_ESTIMATE_LENGTH]) - 4].tobytes()
+
+    def store(self) -> tuple[Held, Held]:
+        """After a run: the tracker's state back into the tracker (unchanged if no sample was tracked).
+
+        In on_change, also the run back into the policy; returns what the
+        node then holds (each None if nothing).
+        """
+        held: tuple[Held, Held] = (None, None)
+        if self.on_change:
+            s = self.compatible.shape[0]
+            tracking = self.tracking
+            key = None
+            if self.run_i[mp.KEY_SET]:
+                key = self.key[:s].tobytes()
+                if tracking:
+                    key += self.key[s:].tobytes() + int(self.run_i[mp.KEY_ESTIMATE]).to_bytes(4, 'little')
+            pending = int(self.run_i[mp.PENDING])
+            self.policy.restore(key, pending, float(self.run_f[mp.LAST_EMISSION]))
+            if pending:
+                held = (self.held_situations, self.held_estimate_prefix if tracking else None)
+        self._store_tracker()
+        return held
+
+    def _store_tracker(self) -> None:
         tracker = self.fusion.tracker
         if tracker is None:
             return
@@ -161,7 +250,8 @@ class MessageModel:
         return (self.cfg_f, self.cfg_i, self.frame, *self.separating, self.subsets_t, self.pose, self.task,
                 self.names, self.starts, self.notes, self.note_starts, self.scratch, self.scratch_bytes,
                 self.compatible, self.fused, self.result, self.estimate, self.out_i, self.belief,
-                *self.tracker_model, self.state_f, self.state_i, self.data)
+                *self.tracker_model, self.state_f, self.state_i, self.data, self.run_f, self.run_i, self.key,
+                self.held_result, self.held_estimate)
 
 
 #: Bytes of an output before its strings: encapsulation, stamp, a frame_id of at most IN_BYTES, paddings.

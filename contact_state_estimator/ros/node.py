@@ -200,12 +200,13 @@ class _Snapshot:
             sets = estimator.likely_sets()
             encoder.prepare(sets)
             estimates.prepare(compatible for compatible, _, _ in sets)
-        snapshot = cls(estimator, encoder,
-                       OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
-                                    float(config.values.get('output.max_period', DEFAULTS['output.max_period']))),
-                       fusion, estimates, SceneView(config.task) if config.values.get('markers.enabled') else None,
+        policy = OutputPolicy(str(config.values.get('output.mode', DEFAULTS['output.mode'])),
+                              float(config.values.get('output.max_period', DEFAULTS['output.max_period'])))
+        snapshot = cls(estimator, encoder, policy, fusion, estimates,
+                       SceneView(config.task) if config.values.get('markers.enabled') else None,
                        SampleStep.of(estimator, fusion),
-                       MessageModel.of(estimator, fusion) if compiled_input.loaded().serve is not None else None)
+                       MessageModel.of(estimator, fusion, policy) if compiled_input.loaded().serve is not None
+                       else None)
         snapshot.rehearse(config.frame_id)
         return snapshot
 
@@ -565,9 +566,9 @@ class ContactStateEstimatorNode(Node):
                        held_estimate() if to_estimate and held_estimate is not None else None, samples)
 
     def _compiled_can_serve(self, snapshot: _Snapshot) -> bool:
-        """Whether the compiled loop can serve ``snapshot`` now: every_sample, no tare, markers or coalescing."""
-        return (snapshot.model is not None and snapshot.every_sample and snapshot.view is None
-                and self._input.coalesce <= 0 and self._tare is None)
+        """Whether the compiled loop can serve ``snapshot`` now: no tare, markers or coalescing."""
+        return (snapshot.model is not None and snapshot.view is None and self._input.coalesce <= 0
+                and self._tare is None)
 
     def _arm_compiled(self) -> None:
         """Let the input thread run the compiled loop where it can serve, and elsewhere not even ask it."""
@@ -577,9 +578,10 @@ class ContactStateEstimatorNode(Node):
     def _serve_compiled(self, subscription: Any, wait_set: Any, guard: Any) -> bool:
         """Serve the input in the compiled loop (``ros/compiled_input.py``) until it returns.
 
-        False (serving nothing) where the Python path must serve: on_change, a
-        tare running, markers, or ``input.coalesce`` (checked again here: a
-        parameter set swaps the snapshot before it re-arms the input).
+        False (serving nothing) where the Python path must serve: a tare
+        running, markers, or ``input.coalesce`` (checked again here: a
+        parameter set swaps the snapshot before it re-arms the input), or an
+        on_change run whose held result does not fit the loop's buffers.
         """
         snapshot = self._snapshot
         model = snapshot.model
@@ -590,7 +592,8 @@ class ContactStateEstimatorNode(Node):
         now = time.monotonic()
         if now - self._asked >= LISTEN_PERIOD:
             self._ask_listeners(now)
-        model.load(self._to_situations, self._to_estimate)
+        if not model.load(self._to_situations, self._to_estimate, snapshot.held, snapshot.held_estimate):
+            return False
         run_times, buffers = self._run_times, self._buffers
         serve = compiled_input.loaded().serve
         run_times.start(self.stats)
@@ -600,7 +603,9 @@ class ContactStateEstimatorNode(Node):
                            wrench_input.generation, expected, LISTEN_NS, self.stats.live,
                            run_times.times, model.tracking, *model.arguments())
         finally:
-            model.store()
+            held = model.store()
+            if model.on_change:
+                snapshot.held, snapshot.held_estimate = held
             wrench_input.wakeups += run_times.merge_into(self.stats)
         if reason == compiled_input.FALLBACK:
             self._on_raw_batch([buffers.taken()])

@@ -24,6 +24,8 @@ from contact_state_estimator import compiled, load_task
 from contact_state_estimator.compiled import message_path as mp
 from contact_state_estimator.estimation.estimator import OK, Estimator, build_config
 from contact_state_estimator.estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion, FusionSettings
+from contact_state_estimator.estimation.output import OutputPolicy
+from contact_state_estimator.estimation.parameters import EVERY_SAMPLE, ON_CHANGE
 from contact_state_estimator.estimation.tracking import TrackingSettings
 from contact_state_estimator.io.cdr import (
     EstimateEncoder,
@@ -59,7 +61,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
     est_b, fusion_b = Estimator(config), Fusion(task, settings)
     names = list(est_a.names)
     situations, estimates = SituationsEncoder(task.name, names), EstimateEncoder(task.name, names)
-    model = MessageModel.of(est_b, fusion_b)
+    model = MessageModel.of(est_b, fusion_b, OutputPolicy(EVERY_SAMPLE, 0.1))
     assert model is not None
     poses = dict(poses)
     handled = fell_back = 0
@@ -75,7 +77,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
         model.data[:n] = np.frombuffer(data, dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
          task_chunk, name_chunks, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result,
-         estimate, out_i, belief, move, per_second, prior, state_f, state_i, _) = model.arguments()
+         estimate, out_i, belief, move, per_second, prior, state_f, state_i, *_) = model.arguments()
         code = classify(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start,
                         target_pieces, subsets_t, pose, task_chunk, name_chunks, starts, scratch, scratch_bytes,
                         compatible, fused, result, out_i)
@@ -221,3 +223,60 @@ def test_the_pure_python_functions_agree_too():
     rng = np.random.default_rng(4)
     messages = _messages(rng, task, EPS, 12)
     assert _run((mp.classify_message, mp.track_message), task, {}, FusionSettings(), messages)[0] > 4
+
+
+@pytest.mark.parametrize('tracking', [False, True])
+def test_the_run_step_is_the_output_policy_step(tracking):
+    """on_change's run on arrays (run_step) against OutputPolicy.step: random sets, estimates, times, periods."""
+    rng = np.random.default_rng(21 + tracking)
+    s = 5
+    for max_period in (0.0, 0.002, 0.01, 60.0):
+        policy = OutputPolicy(ON_CHANGE, max_period)
+        run_f, run_i, key = np.array([max_period, -math.inf]), np.zeros(mp.RUN_I, dtype=np.int64), \
+            np.zeros(2 * s, dtype=np.bool_)
+        run_i[mp.ON_CHANGE] = 1
+        sets = [rng.random(s) < 0.5 for _ in range(3)]
+        now, emitted = 0.0, 0
+        for _ in range(300):
+            now += float(rng.choice([0.0, 0.0005, 0.001, 0.004]))
+            compatible = sets[int(rng.integers(3))]
+            fused = compatible & (rng.random(s) < 0.9) if rng.random() < 0.2 else compatible.copy()
+            estimate = int(rng.integers(2)) if rng.random() < 0.1 else 0
+            key_bytes = compatible.tobytes() + (fused.tobytes() + estimate.to_bytes(4, 'little') if tracking else b'')
+            expected = [(e.row, e.samples) for e in policy.step(key_bytes, now)]
+            held, samples = mp.run_step(compatible, fused, estimate, tracking, now, run_f, run_i, key)
+            assert ([(-1, held)] if held else []) + ([(0, samples)] if samples else []) == expected
+            assert (run_i[mp.PENDING], run_f[mp.LAST_EMISSION]) == policy.state()[1:]
+            emitted += held + samples
+        assert emitted + policy.pending == 300
+
+
+def test_the_model_carries_the_run_and_its_held_result_both_ways():
+    """load: the policy's run and a result the Python path held into the arrays; store: back, the same."""
+    task = load_task(GEOMETRIC)
+    config = build_config({'task_file': 'x', 'output.mode': 'on_change'}, loader=lambda _: task)
+    estimator = Estimator(config)
+    fusion = Fusion(task, FusionSettings(tracking=TrackingSettings()))
+    policy = OutputPolicy(ON_CHANGE, 0.5)
+    model = MessageModel.of(estimator, fusion, policy)
+    assert model is not None and model.on_change
+    s = len(estimator.names)
+    compatible = np.arange(s) % 3 == 0
+    fused = compatible & (np.arange(s) % 2 == 0)
+    key = compatible.tobytes() + fused.tobytes() + (7).to_bytes(4, 'little')
+    policy.restore(key, 4, 12.5)
+    result, prefix = b'result bytes', b'estimate prefix'   # (any bytes: the model only carries them)
+    assert model.load(True, False, lambda: result, lambda: prefix)
+    assert (model.cfg_i[mp.TO_SITUATIONS], model.cfg_i[mp.TO_ESTIMATE]) == (1, 1)   # encoded, to be held
+    assert (model.run_i[mp.SEND_SITUATIONS], model.run_i[mp.SEND_ESTIMATE]) == (1, 0)
+    assert list(model.key) == list(compatible) + list(fused) and model.run_i[mp.KEY_ESTIMATE] == 7
+    assert (model.run_i[mp.PENDING], model.run_f[mp.LAST_EMISSION]) == (4, 12.5)
+    policy.reset()
+    held, held_estimate = model.store()
+    assert policy.state() == (key, 4, 12.5)
+    assert held is not None and held_estimate is not None
+    assert held() == result and EstimateEncoder.finish(held_estimate(), 3) == EstimateEncoder.finish(prefix, 3)
+    assert model.load(True, True, held, held_estimate) and model.store()[0]() == result   # its own: not re-encoded
+    model.run_i[mp.PENDING] = 0
+    assert model.store() == (None, None)
+    assert not model.load(True, True, lambda: b'x' * (1 << 17), None)   # a held result too long for the arrays

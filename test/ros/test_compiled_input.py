@@ -9,6 +9,7 @@ from ros_helpers import EPS, TASK, pose_msg, send, start, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
+from contact_state_estimator.estimation.statistics import LIVE_PUBLISHED
 from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.tasks.synthetic import labelled_samples
 
@@ -43,22 +44,67 @@ def test_the_compiled_loop_serves_by_default_and_says_so(ros):
                                         for d in probe.diagnostics for s in d.status for v in s.values), 5.0)
 
 
-def test_the_same_outputs_as_the_python_loop(ros):
-    """Two fresh nodes, one each way, the same inputs: equal results and estimates, field for field."""
-    msgs = _messages(3)
+def _both_ways(ros, msgs, params, wait=None):
+    """Two fresh nodes, one each way, the same inputs one at a time: (results, estimates) of each, as fields.
+
+    ``wait``: a predicate (of the probe) to wait for after the inputs, e.g. an on_change run's flush.
+    """
     outputs = []
     for compiled in (True, False):
-        node, probe = start(ros)
+        node, probe = start(ros, **params)
         if not compiled:
             node._input.compiled = None
-        first_estimates = len(probe.estimates)
         results = send(node, probe, msgs)
-        assert probe.spin_until(lambda p=probe, f=first_estimates: len(p.estimates) - f >= len(msgs), 5.0)
-        outputs.append(([_fields(r) for r in results], [_fields(e) for e in probe.estimates[first_estimates:]]))
+        if wait is not None:
+            assert probe.spin_until(lambda p=probe: wait(p), 10.0)
+        if params.get('tracking.enabled', True):
+            assert probe.spin_until(lambda p=probe: len(p.estimates) >= len(p.results), 5.0)
+        if compiled:   # the loop did serve
+            assert node.stats.live[LIVE_PUBLISHED] > 0
+        outputs.append(([_fields(r) for r in probe.results], [_fields(e) for e in probe.estimates]))
+        assert probe.results[:len(results)] == results
         node._input.stop()   # (the next node takes the same topics)
         probe.node.destroy_node()
     assert outputs[0] == outputs[1]
-    assert len(outputs[0][0]) == len(msgs) and len(outputs[0][1]) == len(msgs)
+    return outputs[0]
+
+
+@pytest.mark.parametrize('params', [{}, {'output.mode': 'on_change', 'output.max_period': 60.0},
+                                    {'output.mode': 'on_change', 'output.max_period': 1e-6},
+                                    {'output.mode': 'on_change', 'output.max_period': 60.0,
+                                     'tracking.enabled': False}],
+                         ids=['every_sample', 'on_change', 'on_change_short_period', 'on_change_no_tracking'])
+def test_the_same_outputs_as_the_python_loop(ros, params):
+    """Equal results and estimates, field for field (the samples field too), in both output modes."""
+    msgs = _messages(3)
+    results, estimates = _both_ways(ros, msgs, params)
+    assert sum(r['samples'] for r in results) == len(msgs)
+    assert len(estimates) == (0 if params.get('tracking.enabled') is False else len(results))
+    if params.get('output.max_period') == 60.0:
+        assert len(results) < len(msgs)   # (runs of more than one input)
+    else:
+        assert len(results) == len(msgs)
+
+
+@pytest.mark.parametrize('tracking', [False, True])
+def test_an_on_change_run_held_on_either_path_is_closed_on_the_other(ros, tracking):
+    """Runs that cross between the loop and the Python path (which takes the empty sets), and a flush.
+
+    A: v2 on the floor, P: a pull (an empty set, which the loop hands back), B: v1 on the floor.
+    """
+    wrenches = {'A': ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12]), 'P': ([0.0, -3.0, 0.0], [0.0, 0.0, 0.0]),
+                'B': ([0.0, 3.0, 0.0], [0.0, 0.0, -0.12])}
+    pattern = 'AAAPPPAABBB'
+    msgs = [wrench_msg(*wrenches[c], 'block', sec=k) for k, c in enumerate(pattern)]
+    results, estimates = _both_ways(ros, msgs, {'output.mode': 'on_change', 'output.max_period': 0.3,
+                                                'tracking.enabled': tracking},
+                                    wait=lambda p: sum(r.samples for r in p.results) >= len(pattern))
+    stamps = [(r['header'][0], r['samples']) for r in results]
+    assert sum(samples for _, samples in stamps) == len(pattern) and stamps[-1][0] == 10   # the last: flushed
+    if tracking:   # (the estimate and fused set end runs too, as the tracker settles)
+        assert [(e['header'][0], e['samples']) for e in estimates] == stamps
+    else:
+        assert stamps == [(0, 1), (2, 2), (3, 1), (5, 2), (6, 1), (7, 1), (8, 1), (10, 2)]
 
 
 def test_unusual_messages_go_to_the_python_path_and_the_loop_goes_on(ros):
@@ -106,18 +152,15 @@ def test_a_parameter_set_a_pose_and_a_reset_reach_the_loop_at_once(ros):
     assert probe.estimates[-1].time_in_estimate == 0.0
 
 
-def test_on_change_and_markers_keep_the_python_path(ros):
-    for params in ({'output.mode': 'on_change'}, {'markers.enabled': True}):
-        node, probe = start(ros, **params)
-        calls = []
-        original = node._serve_compiled
+def test_markers_keep_the_python_path(ros):
+    node, probe = start(ros, **{'markers.enabled': True})
+    calls = []
+    original = node._serve_compiled
 
-        def counted(*args, original=original, calls=calls):
-            served = original(*args)
-            calls.append(served)
-            return served
-        node._input.compiled = counted
-        send(node, probe, _messages(1))
-        assert calls and not any(calls), params
-        node._input.stop()
-        probe.node.destroy_node()
+    def counted(*args):
+        served = original(*args)
+        calls.append(served)
+        return served
+    node._input.compiled = counted
+    send(node, probe, _messages(1))
+    assert calls and not any(calls)

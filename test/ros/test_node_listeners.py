@@ -60,14 +60,17 @@ def index_of(rows, msg) -> int:
                 if (sec, nanosec) == (msg.header.stamp.sec, msg.header.stamp.nanosec))
 
 
-@pytest.mark.parametrize('how', ['single', 'batch', 'mixed'])
+@pytest.mark.parametrize('how', ['single', 'single_python', 'burst', 'batch', 'mixed'])
 def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, monkeypatch):
-    """single: one input per wake-up; batch: one burst, drained as batches; mixed: a run held by the
-    single-sample path is closed in a batch."""
+    """single: one input per wake-up (the compiled loop where it is available; single_python: the
+    Python loop); burst: the compiled loop (where available) drains a burst; batch: the Python loop
+    drains the burst as batches; mixed: a run held by the Python single-sample path is closed in a batch."""
     monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # a wake-up with 2 or more messages: the batch path
     node, probe = start(ros, **EPS, **{'output.mode': 'on_change', 'output.max_period': 60.0})
-    rows = inputs('AAABBAAAB' if how == 'single' else 'AAAABBBAAB' * 8)
-    one_by_one = {'single': len(rows), 'batch': 0, 'mixed': 3}[how]
+    if how not in ('single', 'burst'):
+        node._input.compiled = None
+    rows = inputs('AAABBAAAB' if how.startswith('single') else 'AAAABBBAAB' * 8)
+    one_by_one = {'single': len(rows), 'single_python': len(rows), 'burst': 0, 'batch': 0, 'mixed': 3}[how]
     results = send(node, probe, msgs(rows[:one_by_one]))
     if one_by_one < len(rows):   # no waiting: the node drains several per wake-up (the batch path)
         for msg in msgs(rows[one_by_one:]):
@@ -86,7 +89,7 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, m
         assert list(result.compatible) == compatible
         assert estimate.estimate == name
         assert list(estimate.posterior) == pytest.approx(posterior, abs=1e-12)
-    if how == 'single':   # one result per run; a run's result is its latest input, published when the next run starts
+    if how.startswith('single'):   # one result per run; a run's result is its latest input, published when the next run starts
         assert [(r.header.stamp.nanosec // 1_000_000, r.samples) for r in results] == \
             [(0, 1), (2, 2), (3, 1), (4, 1), (5, 1), (7, 2), (8, 1)]
 
