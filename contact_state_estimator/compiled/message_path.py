@@ -7,10 +7,10 @@ the node's Python path does with :func:`..io.cdr.decode_wrench`,
 :meth:`.Estimator.sample`, :meth:`.SituationsEncoder.encode_flags`,
 :meth:`.Fusion.update_one` and :meth:`.EstimateEncoder.encode_prefix`
 (``test/compiled/test_message_path.py`` compares them), for the usual
-message.  Anything else (another encapsulation, a frame_id that is not plain
-ASCII or not the configured one, a value that is not finite, an empty set,
-a pose too far from the sample) is left to the Python path: the function
-says so before it changes any state.
+message, an empty set included.  Anything else (another encapsulation, a
+frame_id that is not plain ASCII or not the configured one, a value that is
+not finite, a pose too far from the sample) is left to the Python path: the
+function says so before it changes any state.
 
 The functions run as plain Python too (slowly).  :mod:`..ros.compiled_input`
 compiles them into its loop, which calls rcl itself.  The arrays they take
@@ -40,8 +40,8 @@ CFG_I = 7
 NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3   #: cfg_i[POSE_MODE]
 NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE = 0, 1, 2   #: the note's chunk in ``notes``
 # out_i: what classify_message found, for track_message and the loop
-SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH = 0, 1, 2, 3, 4, 5, 6, 7
-OUT_I = 8
+SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH, EMPTY = range(9)
+OUT_I = 9
 # state_f: the tracker's (NaN for None)
 LAST_STAMP, CHANGED_AT = 0, 1
 # run_f, run_i: on_change's run (OutputPolicy's state), the held result and whether each output is published
@@ -198,14 +198,13 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
         if compatible[j]:
             empty = False
             break
-    if empty:
-        return FALLBACK   # the Python path warns about it
     for j in range(s):
         fused[j] = compatible[j] and (pose[j] or not used)
     out_i[SEC] = sec
     out_i[NANOSEC] = nanosec
     out_i[FRAME_END] = 16 + length
     out_i[UNINFORMATIVE] = 1 if uninformative else 0
+    out_i[EMPTY] = 1 if empty else 0   # (counted: the node warns about it)
     out_i[POSE_USED] = 1 if used else 0
     out_i[NOTE] = note
     out_i[RESULT_LENGTH] = 0

@@ -41,25 +41,26 @@ class Timing:
         return self.total / self.count if self.count else 0.0
 
 
-#: What a compiled loop counts in :attr:`Statistics.live` as it goes (int64 each): samples classified (none
-#: of them empty), uninformative ones among them, results published, results not sent (no subscriber);
-#: then, for the loop's own use, its wake-ups and its last error's return code.
-LIVE_CLASSIFIED, LIVE_UNINFORMATIVE, LIVE_PUBLISHED, LIVE_UNSENT, LIVE_WAKEUPS, LIVE_RETURN_CODE = range(6)
-LIVE = 6
+#: What a compiled loop counts in :attr:`Statistics.live` as it goes (int64 each): samples classified,
+#: uninformative ones among them, results published, results not sent (no subscriber), samples with an
+#: empty set; then, for the loop's own use, its wake-ups and its last error's return code.
+LIVE_CLASSIFIED, LIVE_UNINFORMATIVE, LIVE_PUBLISHED, LIVE_UNSENT, LIVE_EMPTY, LIVE_WAKEUPS, LIVE_RETURN_CODE = (
+    range(7))
+LIVE = 7
 
 
 @dataclass
 class Statistics:
     """Running counts since start, and the last period's rate and timings.
 
-    ``received``, ``classified``, ``uninformative``, ``published`` and
-    ``unsent`` include :attr:`live`, the counts the compiled input loop adds
+    ``received``, ``classified``, ``empty``, ``uninformative``, ``published``
+    and ``unsent`` include :attr:`live`, the counts the compiled input loop adds
     to while it runs (read by other threads as it goes).
     """
 
     _received: int = 0
     _classified: int = 0
-    empty: int = 0
+    _empty: int = 0
     _uninformative: int = 0
     non_finite: int = 0
     frame_mismatch: int = 0
@@ -88,6 +89,11 @@ class Statistics:
     def classified(self) -> int:
         """Samples classified."""
         return self._classified + int(self.live[LIVE_CLASSIFIED])
+
+    @property
+    def empty(self) -> int:
+        """Classified samples with no compatible situation."""
+        return self._empty + int(self.live[LIVE_EMPTY])
 
     @property
     def uninformative(self) -> int:
@@ -130,7 +136,7 @@ class Statistics:
             ok = batch.status == 0
             classified = int(np.count_nonzero(ok))
             self._classified += classified
-            self.empty += int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
+            self._empty += int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
             self._uninformative += int(np.count_nonzero(batch.uninformative))
             self.time_total.add(classified, seconds)
             self.time_window.add(classified, seconds)
@@ -146,7 +152,7 @@ class Statistics:
                 self.frame_mismatch += 1
             else:
                 self._classified += 1
-                self.empty += empty
+                self._empty += empty
                 self._uninformative += uninformative
                 self.time_total.add(1, seconds)
                 self.time_window.add(1, seconds)

@@ -12,7 +12,7 @@ and publishes both outputs, calling librcl directly (``rcl_wait``,
 handles rclpy made).  It hands control back to Python:
 
 - when a message is not the usual one (the Python path then handles it:
-  malformed input, a frame mismatch, an empty set, a pose too old ...);
+  malformed input, a frame mismatch, a value not finite, a pose too old ...);
 - when something changes: :meth:`CompiledInput.poke` bumps a generation
   number and triggers a guard condition in the wait set (a parameter set, a
   pose, a reset, a tare);
@@ -47,6 +47,7 @@ from ..compiled import message_path as mp
 from ..estimation.statistics import (
     LIVE,
     LIVE_CLASSIFIED,
+    LIVE_EMPTY,
     LIVE_PUBLISHED,
     LIVE_RETURN_CODE,
     LIVE_UNINFORMATIVE,
@@ -64,8 +65,8 @@ RCL_RET_OK, RCL_RET_TIMEOUT, RCL_RET_SUBSCRIPTION_TAKE_FAILED = 0, 2, 401
 CHANGED, DUE, IDLE, FALLBACK, ERROR = 0, 1, 2, 3, 4
 # counters: the statistics' live counts (int64), which the loop adds to as it goes; times (float64): the run's
 # classification times, merged into the statistics on return
-CLASSIFIED, UNINFORMATIVE, PUBLISHED, UNSENT, WAKEUPS, RETURN_CODE = (
-    LIVE_CLASSIFIED, LIVE_UNINFORMATIVE, LIVE_PUBLISHED, LIVE_UNSENT, LIVE_WAKEUPS, LIVE_RETURN_CODE)
+CLASSIFIED, UNINFORMATIVE, PUBLISHED, UNSENT, EMPTY, WAKEUPS, RETURN_CODE = (
+    LIVE_CLASSIFIED, LIVE_UNINFORMATIVE, LIVE_PUBLISHED, LIVE_UNSENT, LIVE_EMPTY, LIVE_WAKEUPS, LIVE_RETURN_CODE)
 TOTAL, MAXIMUM = 0, 1
 
 
@@ -231,6 +232,7 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
                     run_i[mp.HELD_ESTIMATE_LENGTH] = (hold(estimate, out_i[mp.ESTIMATE_LENGTH], held_estimate)
                                                       if tracking else 0)
                 counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
+                counters[EMPTY] += out_i[mp.EMPTY]
                 counters[CLASSIFIED] += 1
                 continue
             if cfg_i[mp.TO_SITUATIONS]:   # published before the tracker runs, as on the Python path
@@ -246,6 +248,7 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
             # counted once its result is out (other threads read these as they change: a sample received
             # has its result published or counted unsent)
             counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
+            counters[EMPTY] += out_i[mp.EMPTY]
             counters[CLASSIFIED] += 1
             if tracking:
                 track_message(data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,

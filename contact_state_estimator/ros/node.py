@@ -56,7 +56,7 @@ from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, P
 from ..estimation.poses import planar_pose
 from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
-from ..estimation.statistics import LIVE_RETURN_CODE, Statistics
+from ..estimation.statistics import LIVE_EMPTY, LIVE_RETURN_CODE, Statistics
 from ..estimation.tare import TareCollector, TareError
 from ..io.cdr import (
     CdrError,
@@ -79,6 +79,8 @@ from .wrench_input import WrenchInput
 NODE_NAME = 'contact_state_estimator'
 #: Seconds between two warnings of the same kind.
 WARNING_PERIOD = 1.0
+EMPTY_WARNING = ('no contact situation is compatible with the measured wrench (unexpected contact, or a wrong '
+                 'model, epsilon or bias)')
 #: qos_profile_sensor_data (best effort, volatile) with a deeper queue, so that bursts at
 #: kHz rates are not dropped; best effort still connects to reliable and best-effort publishers.
 def sensor_qos(depth: int, reliable: bool = False) -> QoSProfile:
@@ -597,6 +599,7 @@ class ContactStateEstimatorNode(Node):
         run_times, buffers = self._run_times, self._buffers
         serve = compiled_input.loaded().serve
         run_times.start(self.stats)
+        empty = int(self.stats.live[LIVE_EMPTY])
         try:
             reason = serve(wait_set.pointer, subscription.pointer, guard.pointer, self._output_raw.pointer,
                            self._estimate_raw.pointer, buffers.message, buffers.info, buffers.outputs,
@@ -607,6 +610,8 @@ class ContactStateEstimatorNode(Node):
             if model.on_change:
                 snapshot.held, snapshot.held_estimate = held
             wrench_input.wakeups += run_times.merge_into(self.stats)
+        if self.stats.live[LIVE_EMPTY] > empty:
+            self._warn('empty', EMPTY_WARNING)
         if reason == compiled_input.FALLBACK:
             self._on_raw_batch([buffers.taken()])
         elif reason == compiled_input.IDLE:
@@ -795,8 +800,7 @@ class ContactStateEstimatorNode(Node):
             self._warn('frame_mismatch', f"skipping a wrench in frame '{frame[:200]}', expected "
                                          f"'{estimator.config.frame_id}'")
         else:
-            self._warn('empty', 'no contact situation is compatible with the measured wrench '
-                                '(unexpected contact, or a wrong model, epsilon or bias)')
+            self._warn('empty', EMPTY_WARNING)
 
     def _report_skips(self, batch: Classified, frames: list[str], estimator: Estimator) -> None:
         status = batch.status
@@ -808,8 +812,7 @@ class ContactStateEstimatorNode(Node):
                                          f"'{estimator.config.frame_id}'")
         ok = status == 0
         if (ok & ~batch.compatible.any(axis=1)).any():
-            self._warn('empty', 'no contact situation is compatible with the measured wrench '
-                                '(unexpected contact, or a wrong model, epsilon or bias)')
+            self._warn('empty', EMPTY_WARNING)
 
     # -- tare --------------------------------------------------------------------------------
 

@@ -6,8 +6,8 @@ wake-up of one message in every_sample: ``decode_wrench``,
 ``Fusion.update_one`` and ``EstimateEncoder.encode_prefix``.  The compiled way
 is ``classify_message`` and ``track_message`` on a ``MessageModel``.  Where
 the compiled way hands a message back (FALLBACK), the Python way must have a
-reason to treat it apart (a status, an empty set, a pose note with an age, a
-frame that is not ASCII, values whose sum overflows), and the test then steps the compiled side's
+reason to treat it apart (a status, a pose note with an age, a frame that is
+not ASCII, values whose sum overflows); an empty set is the compiled way's too, and the test then steps the compiled side's
 tracker the Python way, as the node does.
 """
 
@@ -64,7 +64,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
     model = MessageModel.of(est_b, fusion_b, OutputPolicy(EVERY_SAMPLE, 0.1))
     assert model is not None
     poses = dict(poses)
-    handled = fell_back = 0
+    handled = fell_back = empty = 0
     for k, data in enumerate(messages):
         if k in poses:
             for fusion in (fusion_a, fusion_b):
@@ -90,7 +90,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
             continue
         stamp = sec + nanosec * 1e-9
         s = est_a.sample(six, frame_id)
-        if s.status != OK or s.compatible is None or not s.compatible.any():
+        if s.status != OK or s.compatible is None:
             assert code == mp.FALLBACK, k
             fell_back += 1
             continue
@@ -103,7 +103,8 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
             fell_back += 1
             continue
         handled += 1
-        assert np.array_equal(compatible, s.compatible), k
+        empty += not s.compatible.any()
+        assert np.array_equal(compatible, s.compatible) and out_i[mp.EMPTY] == (not s.compatible.any()), k
         expected = situations.encode_flags(sec, nanosec, frame_id, s.compatible, s.minimal, s.uninformative,
                                            s.wrench) + with_samples(1)
         if listening[0]:
@@ -127,7 +128,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
             assert bytes(estimate[:out_i[mp.ESTIMATE_LENGTH]]) == EstimateEncoder.finish(prefix, 1), k
         else:
             assert out_i[mp.ESTIMATE_LENGTH] == 0
-    return handled, fell_back
+    return handled, fell_back, empty
 
 
 def _messages(rng, task, eps, count, frame='block'):
@@ -149,7 +150,7 @@ def test_random_tasks_with_the_awkward_samples(functions):
     rng = np.random.default_rng(12)
     eps = np.array([0.1, 0.1, 0.05])
     values = {'epsilon.fx': 0.1, 'epsilon.fy': 0.1, 'epsilon.tau': 0.05, 'frame_id': 'block'}
-    totals = [0, 0]
+    totals = [0, 0, 0]
     for trial in range(8):
         task = random_task(rng, n_contacts=3 + trial % 2, opposed=trial % 2 == 0)
         messages = _messages(rng, task, eps, 120)
@@ -165,10 +166,11 @@ def test_random_tasks_with_the_awkward_samples(functions):
                      encode_wrench(20, 9, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])[:40],     # truncated
                      b'\x00\x00\x00\x00' + encode_wrench(20, 9, 'block', [0.0] * 6)[4:],     # big-endian
                      encode_wrench(20, 10, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])]
-        handled, fell_back = _run(functions, task, values, FusionSettings(), messages, resets={30, 31, 77})
-        totals[0] += handled
-        totals[1] += fell_back
-    assert totals[0] > 500 and totals[1] >= 8 * 6
+        messages += [encode_wrench(21, k, 'block', [30.0 * math.cos(k), 30.0 * math.sin(k), 0.0, 0.0, 0.0,
+                                                    5.0 * math.cos(3 * k)]) for k in range(12)]   # far: some empty
+        handled, fell_back, empty = _run(functions, task, values, FusionSettings(), messages, resets={30, 31, 77})
+        totals = [t + v for t, v in zip(totals, (handled, fell_back, empty))]
+    assert totals[0] > 500 and totals[1] >= 8 * 6 and totals[2] > 0
 
 
 @pytest.mark.parametrize('frame', ['', 'b', 'ab', 'abc', 'abcd', 'a_longer_frame_id', 'sensör'])
@@ -177,7 +179,7 @@ def test_every_frame_length_and_no_frame_check(functions, frame):
     task = load_task(GEOMETRIC)
     rng = np.random.default_rng(len(frame))
     messages = _messages(rng, task, EPS, 60, frame)
-    handled, fell_back = _run(functions, task, {'frame_id': ''}, FusionSettings(), messages)
+    handled, fell_back, _ = _run(functions, task, {'frame_id': ''}, FusionSettings(), messages)
     if frame.isascii():
         assert handled > 30
     else:
@@ -196,7 +198,7 @@ def test_poses_fresh_and_old_with_a_sensor_and_a_bias(functions):
     poses = {20: (PlanarPose(0.0, 0.0, 0.0), 1.02),      # seated: it filters
              60: (PlanarPose(0.03, 0.03, 0.3), 1.06),    # far from everything: only free
              100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}      # too old: the Python path writes the note
-    handled, fell_back = _run(functions, task, values, FusionSettings(pose_timeout=0.1), messages, poses,
+    handled, fell_back, _ = _run(functions, task, values, FusionSettings(pose_timeout=0.1), messages, poses,
                               resets={70})
     assert handled > 50 and fell_back >= 40
 

@@ -9,7 +9,7 @@ from ros_helpers import EPS, TASK, pose_msg, send, start, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
-from contact_state_estimator.estimation.statistics import LIVE_PUBLISHED
+from contact_state_estimator.estimation.statistics import LIVE_EMPTY, LIVE_PUBLISHED
 from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.tasks.synthetic import labelled_samples
 
@@ -88,37 +88,46 @@ def test_the_same_outputs_as_the_python_loop(ros, params):
 
 @pytest.mark.parametrize('tracking', [False, True])
 def test_an_on_change_run_held_on_either_path_is_closed_on_the_other(ros, tracking):
-    """Runs that cross between the loop and the Python path (which takes the empty sets), and a flush.
+    """Runs that cross between the loop and the Python path, and a flush.
 
-    A: v2 on the floor, P: a pull (an empty set, which the loop hands back), B: v1 on the floor.
+    The loop hands back a frame_id beyond ASCII (the Python path checks its UTF-8); with no frame
+    check, such an input is classified and joins its run. Upper case: in frame 'block'; lower case:
+    in 'blöck'. A and a: v2 on the floor; P and p: a pull (no situation); B: v1 on the floor.
     """
-    wrenches = {'A': ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12]), 'P': ([0.0, -3.0, 0.0], [0.0, 0.0, 0.0]),
-                'B': ([0.0, 3.0, 0.0], [0.0, 0.0, -0.12])}
-    pattern = 'AAAPPPAABBB'
-    msgs = [wrench_msg(*wrenches[c], 'block', sec=k) for k, c in enumerate(pattern)]
+    wrenches = {'a': ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12]), 'p': ([0.0, -3.0, 0.0], [0.0, 0.0, 0.0]),
+                'b': ([0.0, 3.0, 0.0], [0.0, 0.0, -0.12])}
+    pattern = 'AAAaaApPpAABBB'
+    msgs = [wrench_msg(*wrenches[c.lower()], 'block' if c.isupper() else 'blöck', sec=k)
+            for k, c in enumerate(pattern)]
     results, estimates = _both_ways(ros, msgs, {'output.mode': 'on_change', 'output.max_period': 0.3,
-                                                'tracking.enabled': tracking},
+                                                'tracking.enabled': tracking, 'frame_id': ''},
                                     wait=lambda p: sum(r.samples for r in p.results) >= len(pattern))
-    stamps = [(r['header'][0], r['samples']) for r in results]
-    assert sum(samples for _, samples in stamps) == len(pattern) and stamps[-1][0] == 10   # the last: flushed
+    stamps = [(r['header'][0], r['header'][2], r['samples']) for r in results]
+    assert sum(samples for *_, samples in stamps) == len(pattern) and stamps[-1][0] == 13   # the last: flushed
     if tracking:   # (the estimate and fused set end runs too, as the tracker settles)
-        assert [(e['header'][0], e['samples']) for e in estimates] == stamps
-    else:
-        assert stamps == [(0, 1), (2, 2), (3, 1), (5, 2), (6, 1), (7, 1), (8, 1), (10, 2)]
+        assert [(e['header'][0], e['header'][2], e['samples']) for e in estimates] == stamps
+    else:   # held by the loop, closed by the Python path (at 6); held by the Python path, closed by the loop (9)
+        assert stamps == [(0, 'block', 1), (5, 'block', 5), (6, 'blöck', 1), (8, 'blöck', 2), (9, 'block', 1),
+                          (10, 'block', 1), (11, 'block', 1), (13, 'block', 2)]
 
 
 def test_unusual_messages_go_to_the_python_path_and_the_loop_goes_on(ros):
     node, probe = start(ros, frame_id='block')
+    warned = []
+    warn = node._warn
+    node._warn = lambda reason, text: warned.append(reason) or warn(reason, text)
     msgs = [wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=1),
             wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'tool', sec=2),     # frame mismatch: skipped
             wrench_msg([float('nan'), 3.0, 0.0], [0.0, 0.0, 0.1], 'block', sec=3),   # not finite: skipped
-            wrench_msg([0.0, -3.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=4),    # pulls: empty, still published
+            wrench_msg([0.0, -3.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=4),    # pulls: empty (the loop's), published
             wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, -0.12], 'block', sec=5)]
     results = send(node, probe, msgs)
     assert [r.header.stamp.sec for r in results] == [1, 4, 5]
     assert list(results[1].compatible) == [] and 'v1_on_floor' in results[2].minimal
     stats = node.stats
     assert (stats.frame_mismatch, stats.non_finite, stats.empty, stats.received) == (1, 1, 1, 5)
+    assert stats.live[LIVE_EMPTY] == 1 and probe.spin_until(lambda: 'empty' in warned, 2.0)   # warned on return
+    assert {'frame_mismatch', 'non_finite'} <= set(warned)
     assert probe.spin_until(lambda: node._input.wakeups >= 5, 2.0)   # (merged when the loop returns)
     # longer than the loop's input buffer: the Python path answers it, then the loop the next one
     long_frame = 'f' * 5000
