@@ -16,9 +16,10 @@ handles rclpy made).  It hands control back to Python:
 - when something changes: :meth:`CompiledInput.poke` bumps a generation
   number and triggers a guard condition in the wait set (a parameter set, a
   pose, a reset, a tare);
-- every ``LISTEN_PERIOD`` seconds, so that the node asks who subscribes,
-  and merges the loop's counts into its statistics and the tracker's state
-  into the tracker;
+- after a run of at most ``period`` ns (the node's ``RUN_NS``, 0.1 s), so
+  that the node asks who subscribes, and merges the loop's counts into its
+  statistics and the tracker's state into the tracker (and, while no input
+  comes, flushes an on_change run that is due);
 - on an rcl error (raised in the input thread, as the Python path would).
 
 It serves both output modes, without a tare, markers or ``input.coalesce``;

@@ -127,7 +127,10 @@ SMALL_BATCH = 8
 #: new subscriber gets results within this long of being matched (asking costs about 20 us on a cold
 #: machine, more than a tenth of a 1 kHz sample's budget).
 LISTEN_PERIOD = 0.02
-LISTEN_NS = int(LISTEN_PERIOD * 1e9)   #: the compiled loop's runs: at most this long (ns)
+#: The compiled loop's runs: at most this long (ns).  It then returns to Python, to ask who listens, merge its
+#: counts and timings and store the tracker's state (a change pokes it back at once).  In the A/B at 1 kHz
+#: on 2026-12-18, 0.1 s cost 9 us a message less than 0.02 s (docs/performance.md).
+RUN_NS = 100_000_000
 #: Made-up raw wrenches (fx, fy, fz, tx, ty, tz) of the rehearsals; and the times the node's rehearsal runs
 #: each (those of a non-empty set) through its own single-sample path, half the rounds each way (see
 #: ``_one``; Python specialises a function's bytecode after it has run a few times).
@@ -603,7 +606,7 @@ class ContactStateEstimatorNode(Node):
         try:
             reason = serve(wait_set.pointer, subscription.pointer, guard.pointer, self._output_raw.pointer,
                            self._estimate_raw.pointer, buffers.message, buffers.info, buffers.outputs,
-                           wrench_input.generation, expected, LISTEN_NS, self.stats.live,
+                           wrench_input.generation, expected, RUN_NS, self.stats.live,
                            run_times.times, model.tracking, *model.arguments())
         finally:
             held = model.store()
