@@ -71,6 +71,8 @@ from typing import Any
 import numpy as np
 
 from contact_state_estimator import compiled as compiled_loops
+from contact_state_estimator.compiled import message_path
+from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.ros.compiled_input import ENV as COMPILED_INPUT_ENV
 from contact_state_estimator.ros.cpu_latency import DEVICE as LATENCY_DEVICE
 from contact_state_estimator.ros.cpu_latency import NO_REQUEST, CpuLatencyRequest
@@ -837,6 +839,64 @@ def _consistency(result: dict[str, Any]) -> tuple[int, int]:
     return good, len(index)
 
 
+def _compiled_path_once(model: Any, data: bytes) -> float:
+    """Seconds for one message through the compiled input loop's path (classify, encode, track, encode).
+
+    Called once from Python (numba's dispatch of its arguments included, which the loop itself does not pay
+    per message), on a copy of the node's live arrays; it publishes nothing.
+    """
+    functions = compiled_input.loaded()
+    twin = model.rehearsal()
+    twin.load(True, True)
+    n = len(data)
+    twin.data[:n] = np.frombuffer(data, dtype=np.uint8)
+    (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose, task,
+     names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate, out_i, belief,
+     move, per_second, prior, state_f, state_i, *_) = twin.arguments()
+    t = time.perf_counter()
+    code = functions.classify_message(twin.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes,
+                                      target_start, target_pieces, subsets_t, pose, task, names, starts, scratch,
+                                      scratch_bytes, compatible, fused, result, out_i)
+    if code == message_path.HANDLED and twin.tracking:
+        functions.track_message(twin.data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,
+                                task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
+    seconds = time.perf_counter() - t
+    if code != message_path.HANDLED:
+        raise RuntimeError('the compiled path handed the first sample back')
+    return seconds
+
+
+def _compiled_first(data: bytes) -> list[str]:
+    """The first sample through the compiled input loop's path, after start and after a set (a table row), if
+    the loop is there (where it is, it is the path the node's first sample takes)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from contact_state_estimator.ros.node import ContactStateEstimatorNode
+
+    if compiled_input.loaded().serve is None:
+        return []
+    out = []
+    for trial in range(5):
+        context = Context()
+        rclpy.init(context=context)
+        node = ContactStateEstimatorNode(context=context, parameter_overrides=[Parameter('task_file', value=str(TASK))])
+        after_start = _compiled_path_once(node._snapshot.model, data)
+        node.set_parameters([Parameter('epsilon.tau', value=0.002 + 0.0001 * trial)])
+        after_set = _compiled_path_once(node._snapshot.model, data)
+        steady = _compiled_path_once(node._snapshot.model, data)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        out.append((after_start, after_set, steady))
+    med = np.median(np.array(out), axis=0) * 1e6
+    return [f'| none | {COMPILED_FIRST} | {med[0]:.1f} µs | {med[1]:.1f} µs | {med[2]:.1f} µs |']
+
+
+#: The first-sample table's row label for the compiled input loop's path.
+COMPILED_FIRST = 'the compiled input loop\'s path, called once from Python (it publishes nothing)'
+
+
 def first_sample() -> list[str]:
     """In process: the first sample's cost after start and after a parameter set, without and with the node's
     CPU wake-up latency request (``realtime.cpu_wakeup_latency_us`` 0), with its inner loops compiled and (with
@@ -894,12 +954,15 @@ def first_sample() -> list[str]:
         else:
             os.environ[compiled_loops.ENV] = inherited
         compiled_loops.reset()
+    firsts += _compiled_first(data)
     (plain, plain_gaps), (held, held_gaps) = idles
     return ['## 5. First sample (in process, median of 5 node starts)', '',
             '| CPU wake-up request | inner loops | after start | after a parameter set | steady state |',
             '|---|---|---|---|---|', *firsts, '',
             'The kernel is built with each configuration (at start, and in the parameter set), not on the '
-            'first sample; the whole single-sample path (decode, classify, encode, publish) is timed.', '',
+            'first sample; the whole single-sample path (decode, classify, encode, publish) is timed. Where the '
+            'compiled input loop is there, the node\'s first sample takes its path instead (last row: decode, '
+            'classify, encode, track, encode, without the publish).', '',
             'The same path (inner loops compiled where numba is installed), warm (not a first sample), after the '
             'machine was idle for a while, beside a fixed pure-Python loop (300 additions) as the machine\'s own '
             'reference (medians of 25):', '',

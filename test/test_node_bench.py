@@ -65,6 +65,7 @@ out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
 out['warm_ups'] = nb.WARM_UPS
 out['status'] = nb.compiled_loops.status()
+out['compiled_first'] = nb.COMPILED_FIRST if nb.compiled_input.loaded().serve is not None else None
 print(json.dumps(out))
 """
 
@@ -131,6 +132,8 @@ def test_node_benchmark_smoke():
     assert '| CPU wake-up request | inner loops | after start | after a parameter set | steady state |' in first
     assert f'\n| none | {out["status"]} |' in first and '\n| 0 us' in first   # without and with the request
     assert '| numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off) |' in first
+    if out['compiled_first'] is not None:   # where the compiled input loop is there: its path's first sample too
+        assert f'| none | {out["compiled_first"]} |' in first
     assert '| 50 ms |' in first
     # the path part by part: every part ran (both topics as if subscribed for the whole section), then the rest
     table = out['first'][out['first'].index('| part | back to back | after 1 ms and the evicting pass |') + 2:]

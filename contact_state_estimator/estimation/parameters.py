@@ -108,7 +108,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   'stays the same', 's', 0.0, 3600.0, True),
     ParameterSpec('input.coalesce', 0.0, 'Seconds the wrench thread waits after a wake-up before it takes '
                   'what is queued, so that a high-rate stream is classified in batches: less CPU per '
-                  'message, up to this much more latency. 0: take at once', 's', 0.0, 0.1),
+                  'message, up to this much more latency. 0: take at once. Above 0 the Python input loop '
+                  'serves (the compiled one takes each message at once)', 's', 0.0, 0.1),
     ParameterSpec('input_queue_depth', 1000, 'Depth of the wrench subscription queue: it must hold the '
                   'samples that arrive while the node is descheduled (7 kHz x 100 ms = 700)', '',
                   1, 100_000, read_only=True),
