@@ -102,9 +102,10 @@ def _build() -> Loaded:
                                                 'tracker_step': jit(inner.tracker_step)})
         rcl = rcl_functions()
         run = mp.compile_run_with(jit)
-        send_one = jit(compiled._calling(send, publish=rcl['publish'], set_samples=run['set_samples']))
+        put = jit(compiled._calling(put_out, publish=rcl['publish']))
+        send_one = jit(compiled._calling(send, put_out=put, set_samples=run['set_samples']))
         serve_loop = jit(compiled._calling(serve, **rcl, **run, classify_message=classify, track_message=track,
-                                           send=send_one))
+                                           send=send_one, put_out=put, count_sample=jit(count_sample)))
     except Exception as exc:  # noqa: BLE001 - any failure leaves the Python path working
         return Loaded(None, None, None, f'the Python path (the compiled input failed to build: {exc})')
     return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)')
@@ -232,34 +233,22 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
                     run_i[mp.HELD_LENGTH] = hold(result, out_i[mp.RESULT_LENGTH], held_result)
                     run_i[mp.HELD_ESTIMATE_LENGTH] = (hold(estimate, out_i[mp.ESTIMATE_LENGTH], held_estimate)
                                                       if tracking else 0)
-                counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
-                counters[EMPTY] += out_i[mp.EMPTY]
-                counters[CLASSIFIED] += 1
+                count_sample(counters, out_i)
                 continue
             if cfg_i[mp.TO_SITUATIONS]:   # published before the tracker runs, as on the Python path
-                outputs[0, 0] = result.ctypes.data
-                outputs[0, 1] = out_i[mp.RESULT_LENGTH]
-                code = publish(results, outputs.ctypes.data, 0)
-                if code != RCL_RET_OK:
-                    counters[RETURN_CODE] = code
+                if put_out(results, outputs, 0, result, out_i[mp.RESULT_LENGTH], counters) != RCL_RET_OK:
                     return ERROR
                 counters[PUBLISHED] += 1
             else:
                 counters[UNSENT] += 1
             # counted once its result is out (other threads read these as they change: a sample received
             # has its result published or counted unsent)
-            counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
-            counters[EMPTY] += out_i[mp.EMPTY]
-            counters[CLASSIFIED] += 1
+            count_sample(counters, out_i)
             if tracking:
                 track_message(data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,
                               task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
                 if cfg_i[mp.TO_ESTIMATE]:
-                    outputs[1, 0] = estimate.ctypes.data
-                    outputs[1, 1] = out_i[mp.ESTIMATE_LENGTH]
-                    code = publish(estimates, outputs.ctypes.data + 64, 0)
-                    if code != RCL_RET_OK:
-                        counters[RETURN_CODE] = code
+                    if put_out(estimates, outputs, 1, estimate, out_i[mp.ESTIMATE_LENGTH], counters) != RCL_RET_OK:
                         return ERROR
 
 
@@ -268,24 +257,34 @@ def send(results: int, estimates: int, outputs: np.ndarray, result: np.ndarray, 
     """on_change: publish one result standing for ``samples`` (where listened to), and its estimate (if any)."""
     if run_i[mp.SEND_SITUATIONS]:
         set_samples(result, result_length, samples)
-        outputs[0, 0] = result.ctypes.data
-        outputs[0, 1] = result_length
-        code = publish(results, outputs.ctypes.data, 0)
+        code = put_out(results, outputs, 0, result, result_length, counters)
         if code != RCL_RET_OK:
-            counters[RETURN_CODE] = code
-            return int(code)
+            return code
         counters[PUBLISHED] += 1
     else:
         counters[UNSENT] += 1
     if run_i[mp.SEND_ESTIMATE] and estimate_length > 0:
         set_samples(estimate, estimate_length, samples)
-        outputs[1, 0] = estimate.ctypes.data
-        outputs[1, 1] = estimate_length
-        code = publish(estimates, outputs.ctypes.data + 64, 0)
-        if code != RCL_RET_OK:
-            counters[RETURN_CODE] = code
-            return int(code)
+        return put_out(estimates, outputs, 1, estimate, estimate_length, counters)
     return RCL_RET_OK
+
+
+def put_out(publisher: int, outputs: np.ndarray, row: int, buffer: np.ndarray, length: int,
+            counters: np.ndarray) -> int:
+    """Publish ``buffer[:length]`` (serialized) through the ``rcutils_uint8_array_t`` ``outputs[row]``; rcl's code."""
+    outputs[row, 0] = buffer.ctypes.data
+    outputs[row, 1] = length
+    code = publish(publisher, outputs.ctypes.data + 64 * row, 0)
+    if code != RCL_RET_OK:
+        counters[RETURN_CODE] = code
+    return int(code)
+
+
+def count_sample(counters: np.ndarray, out_i: np.ndarray) -> None:
+    """Count one classified sample in the live counts (and whether it was uninformative, or empty)."""
+    counters[UNINFORMATIVE] += out_i[mp.UNINFORMATIVE]
+    counters[EMPTY] += out_i[mp.EMPTY]
+    counters[CLASSIFIED] += 1
 
 
 # placeholders for the names serve() calls (bound to compiled functions by _build)
