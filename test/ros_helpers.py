@@ -86,6 +86,22 @@ def new_context() -> Context:
     return context
 
 
+def close_context(context: Context, executor: SingleThreadedExecutor | None = None, nodes: Any = ()) -> None:
+    """Destroy ``nodes`` and every node ``executor`` spins, then the executor and the context.
+
+    A shutdown alone is not enough: the context's DDS participant lives until its last node is
+    destroyed, so a node merely dropped stays in the domain, and a later test's publisher counts its
+    subscriptions (a probe's ``contact_estimate`` reader, say) until the garbage collector finds it.
+    """
+    everyone = {id(node): node for node in [*nodes, *(executor.get_nodes() if executor is not None else ())]}
+    for node in everyone.values():
+        node.destroy_node()
+    if executor is not None:
+        executor.shutdown()
+    rclpy.try_shutdown(context=context)
+    context.destroy()
+
+
 def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
     context, executor, nodes = ros
     values = {'task_file': TASK, 'epsilon.fx': EPS[0], 'epsilon.fy': EPS[1], 'epsilon.tau': EPS[2], **params}

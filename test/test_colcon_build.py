@@ -21,9 +21,8 @@ import sysconfig
 import time
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, interrupt, new_context, wrench_msg
+from ros_helpers import Probe, close_context, interrupt, new_context, wrench_msg
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('contact_state_msgs', 'contact_state_estimator')
@@ -113,8 +112,7 @@ def test_installed_node_answers_with_the_installed_messages(install):
             probe.spin_until(lambda: bool(probe.results), 0.5)
         maps = Path(f'/proc/{proc.pid}/maps').read_text()
     finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        close_context(context, executor)
         out = interrupt(proc)
     assert probe.results, out
     assert probe.results[0].header.stamp.sec == 7 and 'v2_on_floor' in probe.results[0].compatible

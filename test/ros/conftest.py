@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import new_context
+from ros_helpers import close_context, new_context
 
 
 @pytest.fixture
@@ -14,7 +13,4 @@ def ros():
     executor = SingleThreadedExecutor(context=context)
     nodes: list = []
     yield context, executor, nodes
-    for node in nodes:
-        node.destroy_node()
-    executor.shutdown()
-    rclpy.try_shutdown(context=context)
+    close_context(context, executor, nodes)   # the probes too: see close_context

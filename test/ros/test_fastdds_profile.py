@@ -11,9 +11,8 @@ import threading
 import time
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, interrupt, new_context, wrench_msg
+from ros_helpers import Probe, close_context, interrupt, new_context, wrench_msg
 
 from contact_state_estimator.ros.fastdds_profile import (
     OPT_OUT_ENV,
@@ -124,8 +123,7 @@ def test_the_node_applies_the_shipped_profile_answers_under_it_and_names_its_inp
         assert 'v2_on_floor' in probe.results[0].compatible
         names = {(task / 'comm').read_text().strip() for task in Path(f'/proc/{proc.pid}/task').iterdir()}
     finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        close_context(context, executor)
         out = interrupt(proc)
     assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert 'XMLPARSER' not in out, out[-3000:]

@@ -512,8 +512,11 @@ def test_parameter_sets_while_wake_ups_of_a_few_messages_stream_all_apply(ros):
 
 def test_a_burst_takes_the_batch_path_with_the_same_results(ros, monkeypatch):
     monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # every wake-up with 2 or more messages: the batch path
-    node, probe = start(ros)
-    node._input.compiled = None   # (the compiled loop takes each message alone: test_compiled_input.py)
+    # The wrench thread waits 0.1 s after a wake-up before it drains, so the burst queues up even where
+    # the node keeps pace with the publisher (a fast machine did, and the test saw no batch). A coalesce
+    # turns the compiled loop off too (it takes each message alone: test_compiled_input.py).
+    node, probe = start(ros, **{'input.coalesce': 0.1})
+    assert node._input.coalesce == 0.1 and node._input.compiled is None
     sizes = count_batches(node)
     task = load_task(TASK)
     samples = labelled_samples(np.random.default_rng(12), task, np.array(EPS), 3)

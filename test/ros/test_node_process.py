@@ -10,9 +10,8 @@ import sys
 import time
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import Probe, interrupt, new_context, wrench_msg
+from ros_helpers import Probe, close_context, interrupt, new_context, wrench_msg
 
 from contact_state_estimator.ros.blas_threads import ENV_VARIABLES as BLAS_ENV
 
@@ -50,8 +49,7 @@ def test_console_script_with_params_file_answers_then_exits_0_on_sigint(tmp_path
         values = {kv.key: kv.value for kv in probe.diagnostics[-1].status[0].values}
         assert values['blas threads'].startswith('one thread (openblas'), values['blas threads']
     finally:
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        close_context(context, executor)
         out = interrupt(proc)
     assert proc.returncode == 0, (proc.returncode, out[-3000:])
     assert "started with task 'block_in_corner'" in out

@@ -13,10 +13,9 @@ import sys
 from bag_helpers import write_bag
 import numpy as np
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from ros_helpers import Probe, new_context, stamp_of
+from ros_helpers import Probe, close_context, new_context, stamp_of
 
 from contact_state_estimator import load_task
 from contact_state_estimator.estimation.estimator import STATUS_NAMES, Estimator, build_config
@@ -142,9 +141,7 @@ def test_publish_mode_feeds_a_live_node_which_agrees_with_offline_replay(tmp_pat
         out, _ = proc.communicate(timeout=30)
         probe.spin_until(lambda: len(probe.results) >= len(expected), 5)
     finally:
-        node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        close_context(context, executor)   # (the node and the probe: the executor spins both)
     assert proc.returncode == 0, out
     assert matched and early == 0, ('the node did not match the replay before its first message', matched, early)
     assert f'published {len(rows)} messages' in out and 'warning' not in out, out
