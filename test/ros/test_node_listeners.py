@@ -95,7 +95,10 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, m
     Python loop); burst: the compiled loop (where available) drains a burst; batch: the Python loop
     drains the burst as batches; mixed: a run held by the Python single-sample path is closed in a batch."""
     monkeypatch.setattr(node_module, 'SMALL_BATCH', 1)   # a wake-up with 2 or more messages: the batch path
-    node, probe = start(ros, **EPS, **{'output.mode': 'on_change', 'output.max_period': 60.0})
+    # batch, mixed: the wrench thread waits 0.1 s after a wake-up, so that the burst queues up even where the
+    # node keeps pace with the publisher (which turns the compiled loop off too)
+    coalesce = {'input.coalesce': 0.1} if how in ('batch', 'mixed') else {}
+    node, probe = start(ros, **EPS, **{'output.mode': 'on_change', 'output.max_period': 60.0}, **coalesce)
     if how not in ('single', 'burst'):
         node._input.compiled = None
     rows = inputs('AAABBAAAB' if how.startswith('single') else 'AAAABBBAAB' * 8)
@@ -108,6 +111,8 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, m
         probe.spin_until(lambda: len(probe.estimates) >= node.stats.published and
                          len(probe.results) >= node.stats.published, 30.0)   # (a loaded machine is slow)
         results = probe.results
+        if coalesce:   # the burst came in batches
+            assert node._input.wakeups <= one_by_one + (len(rows) - one_by_one) // 2, node._input.wakeups
     assert probe.spin_until(lambda: len(probe.estimates) >= len(results))
     expected = reference(node, rows)
     assert sum(r.samples for r in results) == len(rows)
