@@ -74,6 +74,7 @@ from .fastdds_profile import apply_profile
 from .markers import marker_array
 from .message_model import MessageModel
 from .messages import situations_msg, task_description_msg, wrench_numbers
+from .shutdown import shut_down
 from .wrench_input import WrenchInput
 
 NODE_NAME = 'contact_state_estimator'
@@ -1047,19 +1048,6 @@ def _fail(text: str) -> int:
     return 1
 
 
-def _shut_down() -> None:
-    """``rclpy.try_shutdown()``, but a context that a signal shut down meanwhile is no error.
-
-    rclpy's signal handler shuts the context down outside the lock that ``try_shutdown`` checks
-    under, so the two can race ("rcl_shutdown already called").
-    """
-    try:
-        rclpy.try_shutdown()
-    except RuntimeError:   # rclpy's RCLError
-        if rclpy.ok():
-            raise
-
-
 def main(args: list[str] | None = None) -> int:
     """Console entry point; returns the process exit code (1: could not start)."""
     argv = list(sys.argv if args is None else args)
@@ -1082,10 +1070,10 @@ def main(args: list[str] | None = None) -> int:
         gc.collect()       # the start-up garbage, while no thread of the node runs
         node = ContactStateEstimatorNode()
     except KeyboardInterrupt:   # stopped while starting: a clean exit all the same (the input thread, if
-        _shut_down()             # it started, is stopped at exit: wrench_input)
+        shut_down()             # it started, is stopped at exit: wrench_input)
         return 0
     except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
-        _shut_down()
+        shut_down()
         return _fail(' '.join(str(exc).split()) or type(exc).__name__)
     # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector, a
     # full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
@@ -1101,7 +1089,7 @@ def main(args: list[str] | None = None) -> int:
             raise
     finally:
         node.destroy_node()
-        _shut_down()
+        shut_down()
     return 0
 
 

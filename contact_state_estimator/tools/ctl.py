@@ -92,7 +92,6 @@ class Session:
         from rclpy.context import Context  # noqa: PLC0415
         from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
 
-        self.rclpy = rclpy
         self.context = Context()
         rclpy.init(args=ros_args, context=self.context)
         self.node = rclpy.create_node(f'contact_state_ctl_{os.getpid()}', context=self.context)
@@ -103,9 +102,11 @@ class Session:
 
     def close(self) -> None:
         """Shut the context down."""
+        from ..ros.shutdown import shut_down  # noqa: PLC0415
+
         self.executor.shutdown()
         self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.context)
+        shut_down(self.context)
 
     def spin_until(self, done: Callable[[], bool], timeout: float | None = None) -> bool:
         """Spin until ``done()`` or the timeout; returns ``done()``."""

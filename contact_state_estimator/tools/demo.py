@@ -82,6 +82,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
     from contact_state_msgs.msg import ContactSituations  # noqa: PLC0415
 
     from ..ros.messages import wrench_msg  # noqa: PLC0415
+    from ..ros.shutdown import shut_down  # noqa: PLC0415
 
     task = load_task(resolve_task_file(task_file))
     samples = labelled_samples(np.random.default_rng(2026), task, np.asarray(eps), per_situation)
@@ -145,7 +146,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
         print(f'summary: {len(samples)} sent, {len(results)} received; {score.describe()}', file=out)
         return 0 if score.compatible == len(results) == len(samples) else 1
     finally:
-        rclpy.try_shutdown()
+        shut_down()
         node.send_signal(signal.SIGINT)
         try:
             code = node.wait(timeout=10)

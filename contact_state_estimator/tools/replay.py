@@ -203,6 +203,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
     from ..ros.messages import wrench_msg  # noqa: PLC0415
+    from ..ros.shutdown import shut_down  # noqa: PLC0415
 
     rclpy.init()
     sent = 0
@@ -243,7 +244,7 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
             acked = pub.wait_for_all_acked(Duration(seconds=0.1))
         node.destroy_node()
     finally:
-        rclpy.try_shutdown()
+        shut_down()   # (a Ctrl-C's own shutdown may race this one)
     print(f'published {sent} messages from {bag.topic!r} on {topic!r}', file=out)
     if not acked:
         print(f'warning: not every subscriber ({subscribers}) acknowledged every message '

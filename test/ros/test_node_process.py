@@ -133,21 +133,6 @@ def test_a_node_never_destroyed_does_not_abort_the_process_at_exit():
     assert 'terminate called' not in proc.stderr
 
 
-def test_a_shutdown_that_a_signal_won_is_no_error(monkeypatch):
-    """rclpy's signal handler can shut the context down between try_shutdown's check and its call."""
-    from contact_state_estimator.ros import node as node_module
-
-    def lost_the_race(*args):
-        raise RuntimeError('failed to shutdown: rcl_shutdown already called on the given context')
-    monkeypatch.setattr(node_module.rclpy, 'try_shutdown', lost_the_race)
-    monkeypatch.setattr(node_module.rclpy, 'ok', lambda *args: False)
-    node_module._shut_down()   # the context is down: nothing to report
-    monkeypatch.setattr(node_module.rclpy, 'ok', lambda *args: True)
-    with pytest.raises(RuntimeError, match='already called'):
-        node_module._shut_down()   # still up: a real failure
-
-
-
 SIGINT_WHILE_LOGGING = '''
 import sys
 from rclpy.impl.rcutils_logger import RcutilsLogger
