@@ -19,6 +19,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from contact_state_estimator.ros.messages import wrench_msg  # noqa: F401 - re-exported for the tests
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
+from contact_state_estimator.ros.shutdown import shut_down
 from contact_state_msgs.msg import ContactEstimate, ContactSituations, TaskDescription
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,6 +87,14 @@ def new_context() -> Context:
     return context
 
 
+def wait_until(done: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Poll ``done`` until it holds or ``timeout`` s pass, without spinning (for what DDS does by itself)."""
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return done()
+
+
 def close_context(context: Context, executor: SingleThreadedExecutor | None = None, nodes: Any = ()) -> None:
     """Destroy ``nodes`` and every node ``executor`` spins, then the executor and the context.
 
@@ -98,7 +107,7 @@ def close_context(context: Context, executor: SingleThreadedExecutor | None = No
         node.destroy_node()
     if executor is not None:
         executor.shutdown()
-    rclpy.try_shutdown(context=context)
+    shut_down(context)
     context.destroy()
 
 

@@ -7,13 +7,13 @@ comes late) equals the library's tracker run over every input.
 from __future__ import annotations
 
 from itertools import compress
-import time
 
 import numpy as np
 import pytest
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_helpers import send, start, wrench_msg
+from ros_helpers import Probe, close_context, new_context, send, start, wait_until, wrench_msg
 
 from contact_state_estimator.estimation.estimator import Estimator
 from contact_state_estimator.estimation.fusion import Fusion, fusion_settings
@@ -63,9 +63,6 @@ def test_a_closed_context_leaves_no_probe_behind_in_the_domain(ros):
     (A probe only shut down with its context stayed a subscriber to contact_estimate until the garbage
     collector found it, and drop_subscription above waited in vain.)
     """
-    from rclpy.executors import SingleThreadedExecutor
-    from ros_helpers import Probe, close_context, new_context
-
     old = new_context()
     executor = SingleThreadedExecutor(context=old)
     ghost = Probe(old, executor)   # still referenced below, as a test's frame or a traceback may hold one
@@ -73,15 +70,10 @@ def test_a_closed_context_leaves_no_probe_behind_in_the_domain(ros):
     node = Node('listener_count', context=context)
     nodes.append(node)
     publisher = node.create_publisher(ContactEstimate, 'contact_estimate', RELIABLE)
-    deadline = time.monotonic() + 10
-    while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)
+    wait_until(lambda: publisher.get_subscription_count() >= 1)
     assert publisher.get_subscription_count() == 1   # the other context's probe, over DDS
     close_context(old, executor)
-    deadline = time.monotonic() + 10
-    while publisher.get_subscription_count() > 0 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert publisher.get_subscription_count() == 0 and ghost.node is not None
+    assert wait_until(lambda: publisher.get_subscription_count() == 0) and ghost.node is not None
 
 
 def index_of(rows, msg) -> int:

@@ -11,7 +11,7 @@ import rclpy
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_helpers import new_context, wrench_msg
+from ros_helpers import new_context, wait_until, wrench_msg
 
 from contact_state_estimator.ros.wrench_input import CONTEXT_CHECK, WAIT_NS, WrenchInput
 
@@ -29,10 +29,7 @@ def _input(ros, batches: list[list[bytes]]) -> tuple[Node, WrenchInput, object]:
 
 
 def _wait_matched(pub, timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert pub.get_subscription_count() >= 1
+    assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout)
 
 
 def test_before_serving_runs_in_the_callers_thread_once_the_thread_is_up_and_before_any_take(ros):
