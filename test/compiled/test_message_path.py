@@ -186,6 +186,21 @@ def test_every_frame_length_and_no_frame_check(functions, frame):
         assert handled == 0 and fell_back == 60   # the Python path checks UTF-8
 
 
+@pytest.mark.parametrize('frame', ['b', 'ab', 'abcd', 'a_longer_frame_id'])
+def test_padding_bytes_set_by_the_writer_are_not_copied(functions, frame):
+    """A DDS writer may leave CDR's padding unset: the outputs are the same bytes as from a zero-padded input."""
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(7)
+    messages = []
+    for data in _messages(rng, task, EPS, 40, frame):
+        end = 16 + len(frame) + 1
+        start = 4 + ((end - 4 + 7) & ~7)
+        messages.append(data[:end] + b'\xa5' * (start - end) + data[start:])
+    assert all(b'\xa5' in data for data in messages)
+    handled, _, _ = _run(functions, task, {'frame_id': frame}, FusionSettings(), messages)
+    assert handled > 20
+
+
 def test_poses_fresh_and_old_with_a_sensor_and_a_bias(functions):
     task = load_task(GEOMETRIC)
     rng = np.random.default_rng(5)

@@ -119,7 +119,7 @@ def test_an_input_ends_its_thread_when_its_context_shuts_down(ros, streaming):
 
 def test_the_thread_holds_its_subscription_and_the_hold_handles_in_use_until_it_ends(ros):
     """A destruction asked while the thread runs waits for it to end (the node's result publishers)."""
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message
 
     context, _, nodes = ros
     node = Node('hold_test', context=context)
@@ -142,7 +142,8 @@ def test_the_thread_holds_its_subscription_and_the_hold_handles_in_use_until_it_
         pub.publish(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
         time.sleep(0.1)
     assert batches and not errors   # the callback still published on the held handle
-    assert batches[0][0] == serialize_message(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
+    # (compared as messages: the writer leaves CDR's padding bytes unset, so the bytes may differ there)
+    assert deserialize_message(batches[0][0], WrenchStamped) == wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3)
     wrench_input.stop()   # the thread ends: the handles it held are released, and the deferred one destroyed
     with pytest.raises(rclpy_implementation.RCLError, match='invalid'):   # rcl's publisher is gone
         out.handle.publish_raw(batches[0][0])
