@@ -27,6 +27,17 @@ TASK = str(ROOT / 'config' / 'tasks' / 'block_in_corner.yaml')
 EPS = (0.0625, 0.0625, 0.0007)
 
 
+def with_unset_padding(data: bytes, fill: int = 0xa5) -> bytes:
+    """``data`` (a serialized WrenchStamped) with the padding between frame_id and wrench set to ``fill``.
+
+    CDR leaves padding bytes unspecified, and a DDS writer need not set them:
+    the CI's Fast DDS sent uninitialised ones.
+    """
+    end = 16 + int.from_bytes(data[12:16], 'little')
+    start = 4 + ((end - 4 + 7) & ~7)
+    return data[:end] + bytes([fill]) * (start - end) + data[start:]
+
+
 class Probe:
     """A second node in the same context: publishes wrenches, collects results."""
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from random_tasks import random_task, random_wrenches
+from ros_helpers import with_unset_padding
 
 from contact_state_estimator import compiled, load_task
 from contact_state_estimator.compiled import message_path as mp
@@ -191,11 +192,7 @@ def test_padding_bytes_set_by_the_writer_are_not_copied(functions, frame):
     """A DDS writer may leave CDR's padding unset: the outputs are the same bytes as from a zero-padded input."""
     task = load_task(GEOMETRIC)
     rng = np.random.default_rng(7)
-    messages = []
-    for data in _messages(rng, task, EPS, 40, frame):
-        end = 16 + len(frame) + 1
-        start = 4 + ((end - 4 + 7) & ~7)
-        messages.append(data[:end] + b'\xa5' * (start - end) + data[start:])
+    messages = [with_unset_padding(data) for data in _messages(rng, task, EPS, 40, frame)]
     assert all(b'\xa5' in data for data in messages)
     handled, _, _ = _run(functions, task, {'frame_id': frame}, FusionSettings(), messages)
     assert handled > 20

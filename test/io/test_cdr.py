@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-from ros_helpers import wrench_msg
+from ros_helpers import with_unset_padding, wrench_msg
 
 from contact_state_estimator.io.cdr import CdrError, SituationsEncoder, decode_wrench, decode_wrenches
 from contact_state_msgs.msg import ContactSituations
@@ -37,21 +37,10 @@ def test_special_floats_are_decoded_as_they_are():
     assert math.isnan(values[0]) and values[1:3] == (math.inf, -math.inf) and values[3:] == (-0.0, 1e308, 5e-324)
 
 
-def _garbage_padding(data: bytes) -> bytes:
-    """``data`` (a WrenchStamped) with the bytes between the frame_id's NUL and the wrench set to 0xa5.
-
-    A DDS writer need not set CDR's padding bytes: the CI's Fast DDS sent
-    uninitialised ones.
-    """
-    end = 16 + struct.unpack_from('<I', data, 12)[0]
-    start = 4 + ((end - 4 + 7) & ~7)
-    return data[:end] + b'\xa5' * (start - end) + data[start:]
-
-
 @pytest.mark.parametrize('frame', FRAMES)
 def test_padding_bytes_are_not_read(frame):
     data = serialize_message(wrench_msg([1.5, -2.0, 0.0], [0.0, 0.0, 0.25], frame, 3, 4))
-    padded = _garbage_padding(data)
+    padded = with_unset_padding(data)
     assert len(padded) == len(data)
     assert decode_wrench(padded) == decode_wrench(data) == (3, 4, frame, (1.5, -2.0, 0.0, 0.0, 0.0, 0.25))
     assert (padded == data) == (len(frame.encode()) % 8 == 3)   # (no padding when the NUL ends 8-aligned)
