@@ -30,8 +30,8 @@ EPS = (0.0625, 0.0625, 0.0007)
 def with_unset_padding(data: bytes, fill: int = 0xa5) -> bytes:
     """``data`` (a serialized WrenchStamped) with the padding between frame_id and wrench set to ``fill``.
 
-    CDR leaves padding bytes unspecified, and a DDS writer need not set them:
-    the CI's Fast DDS sent uninitialised ones.
+    CDR leaves padding bytes unspecified, and rmw's serialiser does not set
+    them: on the CI machine, rclpy's ``serialize_message`` gave non-zero ones.
     """
     end = 16 + int.from_bytes(data[12:16], 'little')
     start = 4 + ((end - 4 + 7) & ~7)

@@ -189,7 +189,7 @@ def test_every_frame_length_and_no_frame_check(functions, frame):
 
 @pytest.mark.parametrize('frame', ['b', 'ab', 'abcd', 'a_longer_frame_id'])
 def test_padding_bytes_set_by_the_writer_are_not_copied(functions, frame):
-    """A DDS writer may leave CDR's padding unset: the outputs are the same bytes as from a zero-padded input."""
+    """A serialiser may leave CDR's padding unset: the outputs are the same bytes as from a zero-padded input."""
     task = load_task(GEOMETRIC)
     rng = np.random.default_rng(7)
     messages = [with_unset_padding(data) for data in _messages(rng, task, EPS, 40, frame)]

@@ -142,7 +142,7 @@ def test_the_thread_holds_its_subscription_and_the_hold_handles_in_use_until_it_
         pub.publish(wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3))
         time.sleep(0.1)
     assert batches and not errors   # the callback still published on the held handle
-    # (compared as messages: the writer leaves CDR's padding bytes unset, so the bytes may differ there)
+    # (compared as messages: the serialiser leaves CDR's padding bytes unset, so the bytes may differ there)
     assert deserialize_message(batches[0][0], WrenchStamped) == wrench_msg([0.0, 1.0, 0.0], [0.0, 0.0, 0.0], 'block', sec=3)
     wrench_input.stop()   # the thread ends: the handles it held are released, and the deferred one destroyed
     with pytest.raises(rclpy_implementation.RCLError, match='invalid'):   # rcl's publisher is gone
