@@ -3,8 +3,7 @@
 from pathlib import Path
 
 import pytest
-import rclpy
-from ros_helpers import new_context
+from ros_helpers import close_context, new_context
 
 from contact_state_estimator.ros.node import ContactStateEstimatorNode
 
@@ -23,7 +22,7 @@ def context():
     """One context for the file: nodes come and go, the DDS participant stays."""
     ctx = new_context()
     yield ctx
-    rclpy.try_shutdown(context=ctx)
+    close_context(ctx)
 
 
 def start_with(context, *files: Path, task: str | None = str(TASK)) -> ContactStateEstimatorNode:

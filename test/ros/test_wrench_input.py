@@ -49,9 +49,7 @@ def test_before_serving_runs_in_the_callers_thread_once_the_thread_is_up_and_bef
     wrench_input.start(before_serving=before_serving)
     try:
         assert seen == {'thread': threading.current_thread(), 'up': True, 'taken': 0}
-        deadline = time.monotonic() + 10.0
-        while sum(len(b) for b in batches) < 5 and time.monotonic() < deadline:
-            time.sleep(0.01)
+        wait_until(lambda: sum(len(b) for b in batches) >= 5)
         assert sum(len(b) for b in batches) == 5   # then served, none lost
     finally:
         wrench_input.stop()
@@ -101,10 +99,7 @@ def test_an_input_ends_its_thread_when_its_context_shuts_down(ros, streaming):
     streamer = threading.Thread(target=stream, daemon=True)
     if streaming:
         streamer.start()
-        deadline = time.monotonic() + 10
-        while not batches and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert batches
+        assert wait_until(lambda: bool(batches))
     try:
         rclpy.try_shutdown(context=own)
         wrench_input._thread.join(timeout=WAIT_NS / 1e9 + CONTEXT_CHECK + 1.0)

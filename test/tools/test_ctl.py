@@ -13,9 +13,8 @@ import time
 from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
-import rclpy
 from rclpy.node import Node
-from ros_helpers import new_context, wrench_msg
+from ros_helpers import close_context, new_context, wrench_msg
 
 from contact_state_estimator.tools.ctl import CtlError, parse_value, show
 
@@ -64,8 +63,7 @@ def stream(node_process):
     yield pub
     stop.set()
     thread.join()
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
+    close_context(context, nodes=[node])
 
 
 def ctl(*args: str, ros: list[str] = ROS, timeout: float = 60) -> subprocess.CompletedProcess[str]:

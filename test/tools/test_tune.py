@@ -7,8 +7,7 @@ from pathlib import Path
 from bag_helpers import write_bag
 import numpy as np
 import pytest
-import rclpy
-from ros_helpers import new_context
+from ros_helpers import close_context, new_context
 import yaml
 
 from contact_state_estimator import load_task
@@ -64,7 +63,7 @@ def test_estimate_recovers_known_bounds_from_csv(tmp_path, capsys):
             assert got == pytest.approx(want, abs=0.1 * bound)
         node.destroy_node()
     finally:
-        rclpy.try_shutdown(context=context)
+        close_context(context)
 
 
 def test_estimate_quantile_narrows_the_noise_figure(tmp_path, capsys):
