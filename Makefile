@@ -23,8 +23,12 @@ $(STAMP): requirements/run.txt requirements/test.txt requirements/colcon.txt set
 demo: $(STAMP)
 	$(BIN)/contact_state_demo --params-file config/params/block_in_corner_mini45.yaml
 
+# The suite runs on every core (pytest-xdist; each worker its own ROS_DOMAIN_ID, see test/conftest.py):
+# `make test PYTEST_WORKERS=0` runs it in one process.
+PYTEST_WORKERS ?= auto
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py

@@ -114,7 +114,7 @@ def section_single(quick: bool) -> list[str]:
              'random, 200 situations': random_200(rng)}
     lines = ['## 1. One sample: `Task.classify`', '',
              '| task / engine | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
-    calls = 300 if quick else 3000
+    calls = 60 if quick else 3000
     for label, task in tasks.items():
         w = random_wrenches(rng, task, EPS, 1)[0]
         results = interleaved({
@@ -136,7 +136,7 @@ def section_single(quick: bool) -> list[str]:
         'corner: separating_axis': lambda: corner.classify(next_sample(), EPS),
         'corner: naive shapely (U\' and G\' rebuilt per sample)': lambda: naive.classify(next_sample(), EPS),
         'corner: LP (scipy linprog per situation)': lambda: lp_classify(corner, next_sample(), EPS),
-    }, 10 if quick else 40, rounds=2)
+    }, 4 if quick else 40, rounds=2)
     lines += ['', 'Baselines, same samples, interleaved:', '',
               '| corner task | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
     lines += time_rows(base, 'corner: separating_axis')
@@ -148,7 +148,7 @@ def section_batch(quick: bool) -> list[str]:
     rng = np.random.default_rng(2)
     lines = ['## 2. Batch: `Task.classify_batch` on the corner task', '',
              '| N | engine | median samples/s | p99 time per batch | runs |', '|---|---|---|---|---|']
-    sizes = [1000, 10000, 100000] if quick else [1000, 10000, 100000, 1000000]
+    sizes = [1000, 10000] if quick else [1000, 10000, 100000, 1000000]
     for n in sizes:
         wrenches = random_wrenches(rng, corner, EPS, min(n, 20000))
         wrenches = np.resize(wrenches, (n, 3))
@@ -171,7 +171,7 @@ def section_scaling(quick: bool) -> list[str]:
              'shared subsets are re-tested.', '',
              '| situations | separating_axis | paper, vectorised | lazy, shared memo | lazy, no memo | memo gain |',
              '|---|---|---|---|---|---|']
-    calls = 100 if quick else 600
+    calls = 15 if quick else 600
     for count in (1, 10, 50, 100, 200):
         task = Task('prefix', big.contacts, big.situations[:count])
         w = random_wrenches(rng, task, EPS, 1)[0]
@@ -219,17 +219,21 @@ def section_derivation(quick: bool) -> list[str]:
     eps = np.array([0.0625, 0.0625, 0.000665])
     names = tasks['per_situation'].situation_names
     samples: list[tuple[str, np.ndarray]] = []
+    unposed = []   # situations for which the sampler found no joint pose (seldom, and only in a quick run)
     for situation in tasks['per_situation'].situations:
         members = list(situation.contacts)
-        poses = model.poses(members, rng, attempts=20 if quick else 80) if members else [(0.0, np.zeros(2))]
-        for k in range(10 if quick else 60):
+        poses = model.poses(members, rng, attempts=8 if quick else 80) if members else [(0.0, np.zeros(2))]
+        if not poses:
+            unposed.append(situation.name)
+            continue
+        for k in range(4 if quick else 60):
             theta, delta = poses[k % len(poses)]
             w = model.wrench(members, theta, delta, rng) if members else np.zeros(3)
             samples.append((situation.name, w + rng.uniform(-1, 1, 3) * eps))
     lines = ['## 6. Geometric derivation: per_contact (the paper) against per_situation', '',
              f'Corner task, {len(samples)} physical wrenches: joint poses inside the bounds found by the test '
              "suite's independent sampler (test/physical.py), forces in the actual cones, noise uniform within "
-             'the Mini45 epsilon.', '',
+             'the Mini45 epsilon.' + (f' No joint pose found for {", ".join(unposed)}.' if unposed else ''), '',
              '| domains | true situation compatible | true among minimal | minimal is exactly the truth | '
              'mean compatible | mean minimal |', '|---|---|---|---|---|---|']
     for mode, task in tasks.items():
@@ -243,9 +247,22 @@ def section_derivation(quick: bool) -> list[str]:
     return lines
 
 
+def _tracking() -> Callable[[bool], list[str]]:
+    from tracking_bench import section_tracking
+    return section_tracking
+
+
+#: The library sections, by the name ``--sections`` takes (each a function of ``quick``, made on demand).
+SECTIONS: dict[str, Callable[[], Callable[[bool], list[str]]]] = {
+    'single': lambda: section_single, 'batch': lambda: section_batch, 'scaling': lambda: section_scaling,
+    'derivation': lambda: section_derivation, 'tracking': _tracking}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer calls (a smoke run, not for figures)')
+    parser.add_argument('--sections', nargs='+', choices=list(SECTIONS), default=list(SECTIONS),
+                        help='the library sections to run (default: all)')
     parser.add_argument('--no-node', action='store_true', help='skip the node benchmark')
     parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node run')
     parser.add_argument('--node-repeats', type=int, default=3, help='runs per node case')
@@ -256,8 +273,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--output', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     lines = ['# contact_state_estimator benchmark', '', *machine(), '']
-    from tracking_bench import section_tracking
-    for section in (section_single, section_batch, section_scaling, section_derivation, section_tracking):
+    for name in args.sections:
+        section = SECTIONS[name]()
         lines += section(args.quick) + ['']
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:

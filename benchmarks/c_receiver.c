@@ -5,8 +5,9 @@
  * depth 1000, as the node publishes it) and, with argv[3] == "1", to 'contact_estimate'
  * (ContactEstimate, the same QoS; only counted).  It waits on both, takes every queued message
  * serialized, and keeps each result's bytes with its arrival time (CLOCK_REALTIME, the clock of
- * the inputs' header stamps).  It stops once argv[2] seconds pass without a result (or 60 s
- * without any), or on SIGINT/SIGTERM, and then writes (the names of the Python receiver's files):
+ * the inputs' header stamps).  It stops once argv[2] seconds pass without a result after the
+ * benchmark has written argv[1].sent (its timed inputs are out), or after 120 s without that file
+ * or any result, or on SIGINT/SIGTERM, and then writes (the names of the Python receiver's files):
  *   argv[1].raw        the results: per result, int64 arrival (ns), uint32 length, the bytes;
  *   argv[1].estimates  the number of estimates taken;
  *   argv[1].cpu        its own CPU seconds (user + system) until it stopped receiving.
@@ -22,6 +23,7 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 extern const rosidl_message_type_support_t *
 rosidl_typesupport_c__get_message_type_support_handle__contact_state_msgs__msg__ContactSituations(void);
@@ -91,9 +93,13 @@ int main(int argc, char **argv) {
   int ready = 0;
   const int64_t start = now_ns(CLOCK_MONOTONIC);
   int64_t last = start;
+  char sent_name[4096]; snprintf(sent_name, sizeof sent_name, "%s.sent", argv[1]);
+  int sent = 0;
   while (!stop && rcl_context_is_valid(&ctx)) {
     const int64_t mono = now_ns(CLOCK_MONOTONIC);
-    if (taken ? mono - last >= idle : mono - start >= 60000000000LL) break;
+    if (!sent) sent = access(sent_name, F_OK) == 0;
+    if (sent && taken && mono - last >= idle) break;
+    if ((!sent || !taken) && mono - start >= 120000000000LL) break;
     CHECK(rcl_wait_set_clear(&ws));
     CHECK(rcl_wait_set_add_subscription(&ws, &results, NULL));
     if (estimates) CHECK(rcl_wait_set_add_subscription(&ws, &estimate, NULL));

@@ -87,6 +87,19 @@ PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
 WARM_UPS = 20             #: warm-up inputs before each run (at least; more until the receiver has results)
+
+
+class Harness:
+    """The harness's waits (s), which the benchmark's smoke test shortens (it asserts no figure).
+
+    ``warm_up_period`` between two warm-up inputs; ``idle``: the receiver ends after this long without a
+    result; ``settle``: after the last timed input, before the node's CPU is read again.
+    """
+
+    warm_up_period = 0.1
+    idle = 3.0
+    settle = 1.0
+
 READY_TIMEOUT = 30.0      #: the longest the warm-ups wait for the receiver's first result (s)
 TAU = (0.000665, 0.0025)   #: the two epsilon.tau values of the params case
 
@@ -176,6 +189,9 @@ def wakeups_of(values: dict[str, str], default: int = -1) -> int:
 def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
+    The idle clock counts only once the benchmark has sent its timed inputs (it writes ``out.sent``), so
+    a slow gap between the warm-ups and the run never ends the receiver early (at most 120 s in all).
+
     It drains its subscription raw in the node's own input loop (``WrenchInput`` is generic), so that
     the receiver keeps up at 7 kHz; an executor callback per message would not.  With ``estimates``
     it also subscribes to contact_estimate (and counts them): the node then encodes and publishes both.
@@ -240,8 +256,9 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
             mark_ready()
         estimate_input = WrenchInput(node, ContactEstimate, 'contact_estimate', OUTPUT_QOS, count, print)
         estimate_input.start()
-    start = time.monotonic()
-    while time.monotonic() - last[0] < idle or (not (rows or kept) and time.monotonic() - start < 60):
+    start, sent = time.monotonic(), Path(str(out) + '.sent')   # (written once the timed inputs are out)
+    while (not sent.exists() or not (rows or kept) or time.monotonic() - last[0] < idle) and \
+            time.monotonic() - start < 120:
         time.sleep(0.05)
     # The node's count is read from diagnostics (every second): wait for one sent after the last result (a
     # loaded machine can delay the node's executor thread by seconds), for at most 30 s more; the echoes send
@@ -648,10 +665,10 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     out = Path(tempfile.mkdtemp()) / 'arrivals.npy'
     estimates = estimates and tracking if target == 'node' else echo_estimates
     if receiver == 'c':
-        receiver_proc = subprocess.Popen([str(build_c_program(C_RECEIVER_SOURCE)), str(out), '3.0',
+        receiver_proc = subprocess.Popen([str(build_c_program(C_RECEIVER_SOURCE)), str(out), str(Harness.idle),
                                           '1' if estimates else '0'], env=env)
     else:
-        receiver_proc = subprocess.Popen([sys.executable, __file__, '--receive', str(out)]
+        receiver_proc = subprocess.Popen([sys.executable, __file__, '--receive', str(out), '--idle', str(Harness.idle)]
                                          + (['--estimates'] if estimates else []) + ([] if lean else ['--online']),
                                          env=env)
     setter = None
@@ -685,7 +702,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         while warm_ups < WARM_UPS or (not ready.exists() and time.monotonic() < ready_by):
             pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
             warm_ups += 1
-            time.sleep(0.1)
+            time.sleep(Harness.warm_up_period)
         # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
         # discovery completes on its side); the echoes publish no diagnostics.
         before, woken_before, _ = _counts_after(node, time.monotonic()) if target == 'node' else (-1, -1, '')
@@ -729,10 +746,11 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                 next_rss += rss_every
             time.sleep(0.0002)
         achieved = sent / (time.perf_counter() - start)
+        Path(str(out) + '.sent').write_text('1')   # the receivers' idle clock may now end them
         self1 = _self_cpu()
         if driver is not None:   # the publisher's own figures
             achieved, self1 = achieved_c, self0 + driver_cpu
-        time.sleep(1.0)
+        time.sleep(Harness.settle)
         cpu1, rss1 = _proc_stats(node_proc.pid)
         threads1 = _thread_cpu(node_proc.pid)
         node_cpus = sorted(os.sched_getaffinity(node_proc.pid))
@@ -1330,6 +1348,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--long', type=float, default=600.0, help='seconds of the RSS run')
     parser.add_argument('--cases', nargs='+', default=list(CASES), choices=CASES)
     parser.add_argument('--receive', type=Path, help=argparse.SUPPRESS)   # internal: receiver process
+    parser.add_argument('--idle', type=float, default=Harness.idle, help=argparse.SUPPRESS)   # internal: receiver
     parser.add_argument('--estimates', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, echo
     parser.add_argument('--online', action='store_true', help=argparse.SUPPRESS)   # internal: receiver, not lean
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
@@ -1337,7 +1356,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
-        return receive(args.receive, idle=3.0, estimates=args.estimates, lean=not args.online)
+        return receive(args.receive, idle=args.idle, estimates=args.estimates, lean=not args.online)
     if args.echo:
         return echo(args.estimates)
     if args.numba_echo:

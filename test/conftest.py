@@ -1,9 +1,35 @@
 """Shared test set-up: DDS isolation for the node tests, and stacks from any crash."""
 
 import os
+import zlib
 
-# Keep DDS traffic on this machine and away from other test runs.
-os.environ.setdefault('ROS_DOMAIN_ID', str(20 + os.getpid() % 80))
+#: Domain IDs the tests use (the node tests' own; a few tests add 100 or 120 for a second, separate domain).
+DOMAIN_BASE, DOMAIN_SPAN = 20, 80
+
+
+def _domain_id() -> int:
+    """This test process's ROS_DOMAIN_ID: one per xdist worker of a run, distinct between the workers.
+
+    Without xdist, the process id spreads concurrent runs (as before).  Under xdist
+    (``PYTEST_XDIST_WORKER`` is ``gw0``, ``gw1``, ...), the run's id picks a block of
+    consecutive domains and each worker takes its own: two workers of one run never share a
+    domain, so one's nodes never see the other's.
+    """
+    worker = os.environ.get('PYTEST_XDIST_WORKER')
+    if not worker:
+        return DOMAIN_BASE + os.getpid() % DOMAIN_SPAN
+    index = int(worker.removeprefix('gw'))
+    workers = max(int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')), index + 1)
+    blocks = max(DOMAIN_SPAN // workers, 1)
+    run = zlib.crc32(os.environ.get('PYTEST_XDIST_TESTRUNUID', str(os.getppid())).encode())
+    return DOMAIN_BASE + (run % blocks) * workers + index
+
+
+# Keep DDS traffic on this machine and away from other test runs (and from the other workers of this one).
+if os.environ.get('PYTEST_XDIST_WORKER'):
+    os.environ['ROS_DOMAIN_ID'] = str(_domain_id())
+else:
+    os.environ.setdefault('ROS_DOMAIN_ID', str(_domain_id()))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 # Every Python process the tests start (nodes, tools, probes) inherits this: one that dies on a fatal signal

@@ -1,24 +1,40 @@
-"""The benchmark script runs and writes its table (a smoke run: no timings are asserted)."""
+"""The benchmark script runs and writes its table (a smoke run: no timings are asserted).
+
+Each section runs on its own (``--sections``), so that the sections spread over the test workers.
+"""
 
 from pathlib import Path
 import sys
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'benchmarks'))
 
 import bench  # noqa: E402
 
+#: What each section's table must hold.
+EXPECTED = {
+    'single': ('## 1. One sample', '| corner, 16 situations: separating_axis |', 'LP (scipy linprog per situation)',
+               'naive shapely'),
+    'batch': ('## 2. Batch',),
+    'scaling': ('## 3. Scaling',),
+    'derivation': ('## 6. Geometric derivation', '| per_situation |'),
+    'tracking': ('## 7. The current situation', '| fused filter |'),
+}
 
-def test_quick_benchmark_writes_a_table(tmp_path, capsys):
+
+@pytest.mark.parametrize('section', sorted(EXPECTED))
+def test_quick_benchmark_writes_a_table(tmp_path, capsys, section):
     out = tmp_path / 'latest.md'
-    assert bench.main(['--quick', '--no-node', '--output', str(out)]) == 0
+    assert bench.main(['--quick', '--no-node', '--sections', section, '--output', str(out)]) == 0
     text = out.read_text()
     assert text.startswith('# contact_state_estimator benchmark')
     assert '- machine: ' in text and 'cores' in text and 'Python' in text
-    for heading in ('## 1. One sample', '## 2. Batch', '## 3. Scaling'):
-        assert heading in text
-    assert '| corner, 16 situations: separating_axis |' in text
-    assert '## 6. Geometric derivation' in text and '| per_situation |' in text
-    assert '## 7. The current situation' in text and '| fused filter |' in text
-    assert 'LP (scipy linprog per situation)' in text and 'naive shapely' in text
+    for expected in EXPECTED[section]:
+        assert expected in text
     assert text in capsys.readouterr().out
+
+
+def test_every_section_is_expected():
+    assert sorted(bench.SECTIONS) == sorted(EXPECTED)

@@ -15,24 +15,39 @@ import sys
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SCRIPT = """
+#: Run first in every group's process: the harness's waits shortened (no figure is asserted here).
+PRELUDE = """
 import json, sys
 sys.path.insert(0, 'benchmarks')
 import node_bench as nb
-out = {}
-for label, kwargs in (('node', dict(target='node', mode='on_change', steady=True)),
-                      ('lean', dict(target='node', estimates=False)),
-                      ('echo', dict(target='echo')),
-                      ('echo two', dict(target='echo', echo_estimates=True)),
-                      ('profile', dict(target='node', fastdds='off')),
-                      ('numpy', dict(target='node', compiled=False)),
-                      ('python loop', dict(target='node', compiled_input=False)),
-                      ('numba echo two', dict(target='numba_echo', echo_estimates=True)),
-                      ('old harness', dict(target='node', lean=False))):
+nb.Harness.warm_up_period, nb.Harness.idle, nb.Harness.settle = 0.03, 1.0, 0.3
+out = {'warm_ups': nb.WARM_UPS, 'status': nb.compiled_loops.status()}
+KEYS = ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received', 'threads_us', 'loops', 'per_wakeup',
+        'warm_ups', 'ready')
+
+
+def arm(label, **kwargs):
     r = nb.run_case(500.0, 1.0, **kwargs)
-    out[label] = {k: r[k] for k in ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received',
-                                    'threads_us', 'loops', 'per_wakeup', 'warm_ups', 'ready')}
+    out[label] = {k: r[k] for k in KEYS}
     out[label]['row'] = nb._row(label, r)
+"""
+
+#: The arms, in groups that run in parallel (each group one process, as ``make bench`` runs them one by one).
+GROUPS = {
+    'node': """
+arm('node', target='node', mode='on_change', steady=True)
+arm('lean', target='node', estimates=False)
+arm('numpy', target='node', compiled=False)
+arm('python loop', target='node', compiled_input=False)
+""",
+    'echoes': """
+arm('echo', target='echo')
+arm('echo two', target='echo', echo_estimates=True)
+arm('numba echo two', target='numba_echo', echo_estimates=True)
+arm('profile', target='node', fastdds='off')
+arm('old harness', target='node', lean=False)
+""",
+    'c': """
 try:
     nb.build_c_echo()
 except RuntimeError as exc:   # no gcc, or no ROS headers: the floor is not measured, and says why
@@ -55,6 +70,8 @@ else:
             nb.run_case(500.0, 1.0, 'node', **bad)
         except ValueError as exc:
             out.setdefault('refused', []).append(str(exc))
+""",
+    'first': """
 out['interleaved'] = nb._interleaved(500.0, 1.0, 1, {'echo': {'target': 'echo'}})
 out['cpus'] = sorted(nb.os.sched_getaffinity(0))
 if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the node's request; the echo's, pinned
@@ -63,46 +80,66 @@ if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the 
         ('echo pinned', nb.run_case(500.0, 1.0, 'echo', wakeup_us=0, pin=True)))}
 out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
-out['warm_ups'] = nb.WARM_UPS
-out['status'] = nb.compiled_loops.status()
 out['compiled_first'] = nb.COMPILED_FIRST if nb.compiled_input.loaded().serve is not None else None
-print(json.dumps(out))
-"""
+""",
+}
 
 
-def test_node_benchmark_smoke():
+def run_group(group: str) -> dict:
+    """Run one group's arms in a process of its own; what they gave (JSON)."""
     env = {**os.environ, 'PYTHONPATH': str(ROOT)}
-    done = subprocess.run([sys.executable, '-c', SCRIPT], cwd=ROOT, env=env, capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run([sys.executable, '-c', PRELUDE + GROUPS[group] + 'print(json.dumps(out))'], cwd=ROOT,
+                          env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
-    out = json.loads(done.stdout.strip().splitlines()[-1])
-    node, lean, echo, profile, numpy = out['node'], out['lean'], out['echo'], out['profile'], out['numpy']
-    old = out['old harness']   # the harness of the earlier figures (message objects, results read on arrival)
-    two = out['echo two']   # the echo with the node's two outputs: a result and an estimate per input
-    python_loop, numba_two = out['python loop'], out['numba echo two']
-    for r in (node, lean, echo, two, profile, numpy, old, python_loop, numba_two):   # all 500 accounted for
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def check_runs(out: dict, labels: tuple[str, ...]) -> None:
+    """What every Python-harness arm must show: all 500 inputs accounted for, a full table row, ready."""
+    for r in (out[label] for label in labels):   # all 500 accounted for
         assert r['sent'] == r['accounted'] == 500 and r['drops'] == 0
         assert r['row'].count('|') == 13
         # the timed inputs began once the receiver had results: the warm-ups went on until then
         assert r['ready'] and r['warm_ups'] >= out['warm_ups']
+
+
+def test_node_arms():
+    out = run_group('node')
+    node, lean, numpy, python_loop = out['node'], out['lean'], out['numpy'], out['python loop']
+    check_runs(out, ('node', 'lean', 'numpy', 'python loop'))
     # on_change: few results, each standing for its run; the estimates come with them (and with
     # the results of the warm-up inputs, which the receiver does not count)
     assert node['node_received'] == 500 and node['messages'] < node['accounted']
     assert node['messages'] < node['estimates'] <= node['messages'] + node['warm_ups']
     assert lean['node_received'] == 500 and lean['estimates'] == 0 and lean['messages'] == lean['accounted']
+    assert python_loop['node_received'] == 500 and python_loop['loops'] == out['status']
+    for r in (node, lean, numpy):   # the node's samples per input wake-up, from its diagnostics
+        assert r['per_wakeup'] >= 1.0, r['per_wakeup']
+    # the inner loops each arm asked for, as the node's diagnostics reported them
+    assert node['loops'] == out['status'] and numpy['loops'] == 'numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off)'
+    for r in (node, lean):   # CPU split by thread: the wrench thread is named, and found
+        assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
+
+
+def test_echo_arms():
+    out = run_group('echoes')
+    echo, two, profile, old, numba_two = (out[k] for k in ('echo', 'echo two', 'profile', 'old harness',
+                                                            'numba echo two'))
+    check_runs(out, ('echo', 'echo two', 'profile', 'old harness', 'numba echo two'))
     assert echo['node_received'] == -1   # the echo has no diagnostics
     assert echo['estimates'] == 0 and 500 <= two['estimates'] <= 500 + two['warm_ups']   # (and the warm-ups')
     assert 500 <= numba_two['estimates'] <= 500 + numba_two['warm_ups']   # the compiled echo, both outputs too
-    assert python_loop['node_received'] == 500 and python_loop['loops'] == out['status']
-    for r in (node, lean, profile, numpy, old):   # the node's samples per input wake-up, from its diagnostics
+    for r in (profile, old):   # the node's samples per input wake-up, from its diagnostics
         assert r['per_wakeup'] >= 1.0, r['per_wakeup']
     assert echo['per_wakeup'] != echo['per_wakeup']   # nan: the echo does not say
     assert profile['node_received'] == 500   # the node without the shipped Fast DDS profile (it is the default)
-    # the inner loops each arm asked for, as the node's diagnostics reported them
-    assert node['loops'] == out['status'] and numpy['loops'] == 'numpy (CONTACT_STATE_ESTIMATOR_COMPILED=off)'
     assert echo['loops'] == ''
-    for r in (node, lean, echo, profile):   # CPU split by thread: the wrench thread is named, and found
+    for r in (echo, profile):   # CPU split by thread: the wrench thread is named, and found
         assert {'input', 'main'} <= set(r['threads_us']) and all(v >= 0 for v in r['threads_us'].values())
+
+
+def test_c_arms():
+    out = run_group('c')
     c_echo = out['c_echo']
     if shutil.which('gcc'):   # the floor: the C echo builds against the wheels' headers and answers every input
         assert isinstance(c_echo, dict), c_echo
@@ -124,6 +161,10 @@ def test_node_benchmark_smoke():
         assert out['refused'] == ["receiver must be 'python' or 'c', not 'C'",
                                   "publisher must be 'python' or 'c', not 'rust'",
                                   "rss_every needs publisher='python' (it samples the node's RSS while it publishes)"]
+
+
+def test_interleaved_wakeup_and_first_sample():
+    out = run_group('first')
     interleaved = out['interleaved']   # the A/B cases' table: a row per run, then each arm's medians and threads
     assert interleaved[0] == '#### every_sample at 500 Hz (1 s a run)'
     assert interleaved[4].startswith('| echo, run 1 | 500 Hz') and interleaved[4].count('|') == 13

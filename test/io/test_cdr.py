@@ -50,7 +50,7 @@ def _valid(frame='frame'):
     return serialize_message(wrench_msg([1, 2, 3], [4, 5, 6], frame, 7, 8))
 
 
-@pytest.mark.parametrize(('data', 'reason'), [
+MALFORMED = [
     (b'', 'too short'),
     (b'\x00\x01\x00', 'too short'),
     (b'\x00\x02\x00\x00' + _valid()[4:], 'unknown CDR encapsulation'),
@@ -62,7 +62,12 @@ def _valid(frame='frame'):
     (_valid()[:12] + struct.pack('<I', 5000) + _valid()[16:], 'runs past the end'),
     (_valid('abc')[:16] + b'ab\xff\x00' + _valid('abc')[20:], 'not UTF-8'),
     (_valid('abc')[:16] + b'abcd' + _valid('abc')[20:], 'not NUL-terminated'),
-])
+]
+
+
+# Named by position and reason, not by the bytes: rmw leaves CDR's padding unset, so the bytes (and ids made from
+# them) differ between processes, and pytest-xdist's workers must collect the same ids.
+@pytest.mark.parametrize(('data', 'reason'), MALFORMED, ids=[f'{k}-{r}' for k, (_, r) in enumerate(MALFORMED)])
 def test_malformed_messages_are_cdr_errors(data, reason):
     with pytest.raises(CdrError, match=reason):
         decode_wrench(data)

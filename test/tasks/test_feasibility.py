@@ -10,7 +10,9 @@ situation (soundness), in both derivations (per_situation and per_contact).
 from __future__ import annotations
 
 import copy
+import functools
 from pathlib import Path
+import zlib
 
 import numpy as np
 from physical import Model
@@ -65,9 +67,37 @@ def enumerated(data: dict, max_contacts: int = 3) -> dict:
     return out
 
 
-@pytest.fixture(scope='module', params=sorted(TASKS))
+#: Random starts of the independent sampler per situation.
+ATTEMPTS = 60
+
+
+#: The corner's situations go up to four contacts (seated): the same 16 as the shipped file.
+MAX_CONTACTS = {'corner': 4}
+
+
+@functools.cache
+def enumerated_task(name: str) -> dict:
+    """``enumerated(TASKS[name])``, once per process."""
+    return enumerated(TASKS[name], MAX_CONTACTS.get(name, 3))
+
+
+@functools.cache
+def sampled_poses(name: str, members: tuple[str, ...]) -> list:
+    """The independent sampler's joint poses of a situation of the enumerated task (``ATTEMPTS`` starts).
+
+    Once per process, with its own seed per task and situation: each test that needs the poses of a
+    situation gets the same ones whichever ran first, and the sampler (the slow part) runs once per
+    situation, not once per test.
+    """
+    rng = np.random.default_rng(zlib.crc32(f'{name}:{"+".join(members)}'.encode()))
+    return Model(enumerated_task(name)).poses(list(members), rng, attempts=ATTEMPTS)
+
+
+# The tests of one task share its sampled poses: under pytest-xdist (--dist loadgroup) they run on one worker.
+@pytest.fixture(scope='module', params=[pytest.param(name, marks=pytest.mark.xdist_group(name))
+                                        for name in sorted(TASKS)])
 def case(request):
-    data = enumerated(TASKS[request.param])
+    data = enumerated_task(request.param)
     tasks = {mode: task_from_dict({**data, 'domains': mode}, request.param) for mode in ('per_situation',
                                                                                           'per_contact')}
     return request.param, data, tasks
@@ -75,11 +105,9 @@ def case(request):
 
 def test_every_enumerated_contact_and_situation_is_found_by_the_independent_sampler(case):
     name, data, _ = case
-    model = Model(data)
-    rng = np.random.default_rng(1)
     for sname, members in data['situations'].items():
         if members:
-            assert model.poses(members, rng, attempts=60), (name, sname)
+            assert sampled_poses(name, tuple(members)), (name, sname)
     assert len(data['basic_contacts']) >= 2 and any(len(m) >= 2 for m in data['situations'].values())
 
 
@@ -91,7 +119,7 @@ def test_physical_wrenches_are_compatible_with_their_situation(case):
     for sname, members in data['situations'].items():
         if not members:
             continue
-        poses = model.poses(members, rng, attempts=24)
+        poses = sampled_poses(name, tuple(members))
         for theta, delta in poses:
             for _ in range(4):
                 w = model.wrench(members, theta, delta, rng)
@@ -133,7 +161,10 @@ def test_the_shipped_corner_has_exactly_the_enumerated_situations():
 
 
 def tightness(data: dict, mode: str, samples: int = 40) -> tuple[float, int]:
-    """Share of the wrenches drawn inside the project's domains that no joint pose produces."""
+    """Share of the wrenches drawn inside the project's domains that no joint pose produces.
+
+    The joint poses are the sampler's (:func:`sampled_poses`), the same for both modes.
+    """
     from contact_state_estimator.tasks.synthetic import sample_wrench
     task = task_from_dict({**data, 'domains': mode}, 'corner')
     model = Model(data)
@@ -143,7 +174,7 @@ def tightness(data: dict, mode: str, samples: int = 40) -> tuple[float, int]:
         members = list(situation.contacts)
         if len(members) < 2:
             continue
-        poses = model.poses(members, rng, attempts=40)
+        poses = sampled_poses('corner', situation.contacts)
         for _ in range(samples):
             w = sample_wrench(rng, task.contacts_of(j))
             total += 1
@@ -151,8 +182,9 @@ def tightness(data: dict, mode: str, samples: int = 40) -> tuple[float, int]:
     return unproducible / total, total
 
 
+@pytest.mark.xdist_group('corner')
 def test_per_situation_domains_are_tighter_than_per_contact_ones(capsys):
-    data = TASKS['corner']
+    data = enumerated_task('corner')   # the shipped file's 16 situations, with the enumeration's names
     before, n = tightness(data, 'per_contact')
     after, _ = tightness(data, 'per_situation')
     with capsys.disabled():
