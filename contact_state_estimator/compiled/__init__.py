@@ -47,16 +47,16 @@ def _signatures(numba: Any) -> tuple[Any, Any, Any]:
     f8_2d = types.Array(types.float64, 2, 'C', readonly=True)
     i8_1d = types.Array(types.int64, 1, 'C', readonly=True)
     b1_1d = types.Array(types.boolean, 1, 'C', readonly=True)
-    flags = types.Array(types.boolean, 1, 'C')(f8_2d, i8_1d, i8_1d, i8_1d, i8_1d,
-                                               types.float64, types.float64, types.float64)
-    step = types.Tuple((types.int64, types.Array(types.float64, 1, 'C')))(
-        f8_1d, f8_2d, f8_1d, f8_1d, b1_1d, types.float64, types.float64, types.float64, types.float64,
-        types.float64)
-    one = types.Tuple((types.Array(types.boolean, 1, 'C'), types.Array(types.boolean, 1, 'C'), types.int64,
-                       types.Array(types.float64, 1, 'C')))(
-        f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, types.float64, types.float64, types.float64,
-        types.boolean, b1_1d, types.boolean,
-        f8_1d, f8_2d, f8_1d, f8_1d, types.float64, types.float64, types.float64, types.float64, types.float64)
+    b1_2d = types.Array(types.boolean, 2, 'C', readonly=True)
+    f8, i8 = types.float64, types.int64
+    flags = types.Array(types.boolean, 1, 'C')(f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, f8, f8, f8)
+    # belief, move, explain, proper, rate, prior, fused, dt, outlier, underflow, tie, outside, run
+    step = types.Tuple((i8, types.Array(types.float64, 1, 'C'), i8))(
+        f8_1d, f8_2d, f8_2d, b1_2d, f8_1d, f8_1d, b1_1d, f8, f8, f8, f8, i8, i8)
+    one = types.Tuple((types.Array(types.boolean, 1, 'C'), types.Array(types.boolean, 1, 'C'), i8,
+                       types.Array(types.float64, 1, 'C'), i8))(
+        f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, f8, f8, f8, types.boolean, b1_1d, types.boolean,
+        f8_1d, f8_2d, f8_2d, b1_2d, f8_1d, f8_1d, f8, f8, f8, f8, i8, i8)
     return flags, step, one
 
 

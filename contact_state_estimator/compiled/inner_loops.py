@@ -11,12 +11,14 @@ numba is missing.
   test.  An axis separates the box from a piece when ``a.g + |a|.e < 0``; a
   piece is missed when one of its axes separates; a target is compatible
   when a piece below it is not missed.
-- :func:`tracker_step`: :meth:`Tracker.step`'s prediction and update.
+- :func:`tracker_step`: :meth:`Tracker.step`'s prediction, update and estimate.
 - :func:`sample_step`: both for one sample, with the pose's flags between
   them: what the node does per message when it tracks, in one call.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -50,53 +52,95 @@ def separating_axis_flags(augmented: np.ndarray, piece_start: np.ndarray, piece_
     return out
 
 
-def tracker_step(belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
-                 fused: np.ndarray, dt: float, stay: float, leak: float,
-                 underflow: float, tie: float) -> tuple[int, np.ndarray]:
-    """(estimate, posterior) after one sample ``dt`` seconds after the last.
+def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
+                 rate: np.ndarray, prior: np.ndarray, fused: np.ndarray, dt: float, outlier: float,
+                 underflow: float, tie: float, outside: int, run: int) -> tuple[int, np.ndarray, int]:
+    """(estimate, posterior, samples outside the fused set in a row) after one sample ``dt`` s after the last.
 
-    The prediction is ``stay * belief + (1 - stay) * belief @ move``; the
-    likelihood ``per_second ** dt``, times ``leak`` where ``fused`` is False.
-    A posterior summing to ``underflow`` or less restarts from ``prior``.
-    The estimate is the first index whose posterior is at least ``1 - tie``
-    times the largest (ties within rounding go to the first).
+    :meth:`.Tracker.step`'s arithmetic (:func:`..estimation.tracking.step_numpy`
+    and :func:`..estimation.tracking.choose`) as loops: the prediction
+    ``stay * belief + ((1 - stay) * belief) @ move`` with ``stay = exp(-dt * rate)``;
+    the likelihood ``(1 - outlier) * best + outlier``, ``best`` the largest
+    ``explain[s, t]`` over the minimal fused ``t`` (0 where ``s`` is not
+    fused); the estimate the most probable (ties within ``tie`` to the
+    first), or after more than ``run`` samples outside the fused set the
+    most probable fused situation (-1 if none).
     """
     n = belief.shape[0]
-    predicted = np.zeros(n)
+    predicted = np.empty(n)
+    leaving = np.empty(n)
     for i in range(n):
-        b = belief[i]
-        for j in range(n):
-            predicted[j] += b * move[i, j]
-    likelihood = np.empty(n)
+        stay = math.exp(-dt * rate[i])
+        predicted[i] = stay * belief[i]
+        leaving[i] = (1.0 - stay) * belief[i]
+    for i in range(n):
+        out = leaving[i]
+        if out != 0.0:
+            for j in range(n):
+                predicted[j] += out * move[i, j]
+    minimal = np.zeros(n, dtype=np.bool_)
+    for t in range(n):
+        if fused[t]:
+            keep = True
+            for u in range(n):
+                if fused[u] and proper[t, u]:
+                    keep = False
+                    break
+            minimal[t] = keep
     posterior = np.empty(n)
+    likelihood = np.empty(n)
+    scale = 0.0
+    for s in range(n):
+        best = 0.0
+        if fused[s]:
+            for t in range(n):
+                if minimal[t] and explain[s, t] > best:
+                    best = explain[s, t]
+        likelihood[s] = (1.0 - outlier) * best + outlier
+        scale = max(scale, likelihood[s])
     total = 0.0
-    for j in range(n):
-        weight = per_second[j] ** dt
-        likelihood[j] = weight if fused[j] else weight * leak
-        posterior[j] = likelihood[j] * (predicted[j] * (1.0 - stay) + stay * belief[j])
-        total += posterior[j]
+    for s in range(n):   # scaled so that the largest is 1 (the posterior is the same; nothing underflows)
+        likelihood[s] /= scale
+        posterior[s] = likelihood[s] * predicted[s]
+        total += posterior[s]
     if not total > underflow:
         total = 0.0
-        for j in range(n):
-            posterior[j] = prior[j] * likelihood[j]
-            total += posterior[j]
+        for s in range(n):
+            posterior[s] = prior[s] * likelihood[s]
+            total += posterior[s]
     largest = 0.0
-    for j in range(n):
-        posterior[j] /= total
-        largest = max(largest, posterior[j])
-    for j in range(n):
-        if posterior[j] >= largest * (1.0 - tie):
-            return j, posterior
-    return 0, posterior   # (not reached: the largest itself qualifies)
+    for s in range(n):
+        posterior[s] /= total
+        largest = max(largest, posterior[s])
+    estimate = 0
+    for s in range(n):
+        if posterior[s] >= largest * (1.0 - tie):
+            estimate = s
+            break
+    if fused[estimate]:
+        return estimate, posterior, 0
+    outside += 1
+    if outside <= run:
+        return estimate, posterior, outside
+    largest = -1.0
+    for s in range(n):
+        if fused[s] and posterior[s] > largest:
+            largest = posterior[s]
+    if largest < 0.0:
+        return -1, posterior, outside
+    for s in range(n):
+        if fused[s] and posterior[s] >= largest * (1.0 - tie):
+            return s, posterior, outside
+    return -1, posterior, outside   # (not reached)
 
 
 def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.ndarray,
                 target_start: np.ndarray, target_pieces: np.ndarray, x: float, y: float, z: float,
                 everything: bool, pose: np.ndarray, use_pose: bool,
-                belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
-                dt: float, stay: float, leak: float, underflow: float,
-                tie: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-    """(compatible, fused, estimate, posterior) of the sample ``(x, y, z)``.
+                belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray, rate: np.ndarray,
+                prior: np.ndarray, dt: float, outlier: float, underflow: float, tie: float, outside: int,
+                run: int) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, int]:
+    """(compatible, fused, estimate, posterior, outside) of the sample ``(x, y, z)``.
 
     ``compatible`` is :func:`separating_axis_flags`, or all True when
     ``everything`` (the box holds the zero wrench); ``fused`` is that, and
@@ -110,5 +154,6 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
     if use_pose:
         for j in range(fused.shape[0]):
             fused[j] = compatible[j] and pose[j]
-    estimate, posterior = tracker_step(belief, move, per_second, prior, fused, dt, stay, leak, underflow, tie)
-    return compatible, fused, estimate, posterior
+    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, outlier,
+                                                underflow, tie, outside, run)
+    return compatible, fused, estimate, posterior, outside

@@ -31,19 +31,21 @@ HANDLED, FALLBACK = 0, 1   #: what :func:`classify_message` returns
 MAX_STRING = 1 << 16       #: longest frame_id read here (as :data:`..io.cdr.MAX_STRING`)
 
 # cfg_f: the sample's arithmetic (Estimator.in_plane), the tracker's constants
-SIGN, BIAS, TO_TASK, EPS, MEAN_DWELL, LEAK, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_STAMP, POSE_TIMEOUT = (
-    0, 1, 7, 16, 19, 20, 21, 22, 23, 24, 25)
-CFG_F = 26
-# cfg_i: the plane's axes, the frame check, the outputs, the pose
-AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, POSE_MODE = 0, 1, 2, 3, 4, 5, 6
-CFG_I = 7
+SIGN, BIAS, TO_TASK, EPS, OUTLIER_AT, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_STAMP, POSE_TIMEOUT = (
+    0, 1, 7, 16, 19, 20, 21, 22, 23, 24)
+CFG_F = 25
+# cfg_i: the plane's axes, the frame check, the outputs, the pose, the tracker's outlier run
+AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, POSE_MODE, RUN_AT = 0, 1, 2, 3, 4, 5, 6, 7
+CFG_I = 8
 NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3   #: cfg_i[POSE_MODE]
 NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE = 0, 1, 2   #: the note's chunk in ``notes``
 # out_i: what classify_message found, for track_message and the loop
 SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH, EMPTY = range(9)
 OUT_I = 9
-# state_f: the tracker's (NaN for None)
+# state_f: the tracker's (NaN for None); state_i: its estimate, and samples in a row outside the fused sets
 LAST_STAMP, CHANGED_AT = 0, 1
+ESTIMATE_AT, OUTSIDE_AT = 0, 1
+STATE_I = 2
 # run_f, run_i: on_change's run (OutputPolicy's state), the held result and whether each output is published
 MAX_PERIOD, LAST_EMISSION = 0, 1
 RUN_F = 2
@@ -240,16 +242,16 @@ def _put_task(out: np.ndarray, pos: int, task: np.ndarray) -> int:
 
 
 def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused: np.ndarray,
-                  belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
-                  state_f: np.ndarray, state_i: np.ndarray, task: np.ndarray, names: np.ndarray,
+                  belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray, rate: np.ndarray,
+                  prior: np.ndarray, state_f: np.ndarray, state_i: np.ndarray, task: np.ndarray, names: np.ndarray,
                   starts: np.ndarray, notes: np.ndarray, note_starts: np.ndarray,
                   scratch: np.ndarray, scratch_bytes: np.ndarray, out: np.ndarray, out_i: np.ndarray) -> None:
     """Step the tracker for the message :func:`classify_message` handled; encode its estimate.
 
     This is :meth:`.Tracker.step` on ``belief`` (updated in place) and
-    ``state_f``/``state_i`` (the last stamp, the change's stamp, the
-    estimate).  If ``cfg_i[TO_ESTIMATE]``, the ``ContactEstimate`` is
-    ``out[:out_i[ESTIMATE_LENGTH]]``.
+    ``state_f``/``state_i`` (the last stamp, the change's stamp; the
+    estimate, the outlier run).  If ``cfg_i[TO_ESTIMATE]``, the
+    ``ContactEstimate`` is ``out[:out_i[ESTIMATE_LENGTH]]``.
     """
     stamp = out_i[SEC] + out_i[NANOSEC] * 1e-9
     last = state_f[LAST_STAMP]   # Tracker.advance
@@ -259,13 +261,14 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     else:
         dt = min(max(stamp - last, 0.0), cfg_f[MAX_STEP_AT])
     state_f[LAST_STAMP] = stamp
-    stay = math.exp(-dt / cfg_f[MEAN_DWELL])
-    estimate, posterior = tracker_step(belief, move, per_second, prior, fused, dt, stay, cfg_f[LEAK],
-                                       cfg_f[UNDERFLOW_AT], cfg_f[TIE_AT])
+    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt,
+                                                cfg_f[OUTLIER_AT], cfg_f[UNDERFLOW_AT], cfg_f[TIE_AT],
+                                                state_i[OUTSIDE_AT], cfg_i[RUN_AT])
     for j in range(belief.shape[0]):   # Tracker.settle
         belief[j] = posterior[j]
-    if estimate != state_i[0]:
-        state_i[0] = estimate
+    state_i[OUTSIDE_AT] = outside
+    if estimate != state_i[ESTIMATE_AT]:
+        state_i[ESTIMATE_AT] = estimate
         state_f[CHANGED_AT] = stamp
     changed = state_f[CHANGED_AT]
     time_in = 0.0 if changed != changed else max(stamp - changed, 0.0)
@@ -275,9 +278,14 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     # EstimateEncoder.encode_prefix, then finish
     pos = _head(out, data, out_i[FRAME_END])
     pos = _put_task(out, pos, task)
-    pos = _put_chunk(out, pos, names, starts, estimate)
+    if estimate >= 0:
+        pos = _put_chunk(out, pos, names, starts, estimate)
+    else:   # NONE: an empty string
+        pos = _put_u32(out, _align(out, pos, 4), 1)
+        out[pos] = 0
+        pos += 1
     pos = _align(out, pos, 8)
-    pos = _put_f64(out, pos, belief[estimate], scratch, scratch_bytes)
+    pos = _put_f64(out, pos, belief[estimate] if estimate >= 0 else 0.0, scratch, scratch_bytes)
     pos = _put_u32(out, pos, belief.shape[0])
     pos = _align(out, pos, 8)
     for j in range(belief.shape[0]):

@@ -65,9 +65,13 @@ def fusion_settings(values: Mapping[str, Any]) -> FusionSettings:
     """The settings from (validated) node parameter values."""
     tracking = None
     if values.get('tracking.enabled', True):
-        tracking = TrackingSettings(float(values.get('tracking.mean_dwell', 0.5)),
-                                    float(values.get('tracking.leak', 0.01)),
-                                    float(values.get('tracking.contact_penalty', 0.99)))
+        default = TrackingSettings()
+        eps = tuple(float(values.get(f'epsilon.{axis}', e)) for axis, e in zip(('fx', 'fy', 'tau'), default.eps))
+        pose = values.get('sensor_pose', default.sensor_pose)
+        tracking = TrackingSettings(float(values.get('tracking.mean_dwell', default.mean_dwell)),
+                                    float(values.get('tracking.force_scale', default.force_scale)),
+                                    float(values.get('tracking.outlier_rate', default.outlier_rate)),
+                                    (eps[0], eps[1], eps[2]), (float(pose[0]), float(pose[1]), float(pose[2])))
     return FusionSettings(PoseBounds(float(values.get('pose_uncertainty.position', 0.001)),
                                      float(values.get('pose_uncertainty.orientation', 0.01))),
                           float(values.get('pose_timeout', 0.1)), tracking)

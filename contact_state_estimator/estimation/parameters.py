@@ -131,17 +131,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   'not used for it: configuration then does not filter', 's', 0.0, 3600.0, True),
     ParameterSpec('tracking.enabled', True, 'Track the current situation over time and publish '
                   'contact_estimate'),
-    ParameterSpec('tracking.mean_dwell', 0.5, 'Expected time in one situation: the chance of staying '
-                  'between samples dt apart is exp(-dt / mean_dwell)', 's', 0.0, 3600.0, True),
-    ParameterSpec('tracking.leak', 0.01, 'Likelihood of a situation that is not in the fused compatible '
-                  'set (1 for those that are): small, but not so small that one outlier removes the true '
-                  'state', '', 0.0, 1.0, True),
+    ParameterSpec('tracking.mean_dwell', 0.2, 'Expected time in one situation (a task file\'s dwell: '
+                  'overrides it per situation): a situation lasts on between samples dt apart with probability '
+                  'exp(-dt / mean_dwell)', 's', 0.0, 3600.0, True),
+    ParameterSpec('tracking.force_scale', 5.0, 'Scale of a loaded contact\'s force magnitude (exponential): '
+                  'a situation with a contact that the sample does not need explains it about '
+                  'hidden force / force_scale times less well (docs/tracking.md)', 'N', 0.0, 1e6, True),
+    ParameterSpec('tracking.outlier_rate', 0.01, 'Share of samples that say nothing about the situation '
+                  '(outliers): a situation the sample rules out keeps this likelihood, against at most 1',
+                  '', 0.0, 0.5, True),
     ParameterSpec('markers.enabled', False, 'Publish ~/markers (visualization_msgs/MarkerArray in the task '
                   "frame, at most 10 Hz): the parts, each contact's region and force cone coloured by whether it "
                   'belongs to the minimal set, and the measured force'),
-    ParameterSpec('tracking.contact_penalty', 0.99, 'Prior factor per contact, and per contact and '
-                  'millisecond of input in the likelihood: ties between a situation and its supersets drift '
-                  'to the one with fewer contacts', '', 0.0, 1.0, True),
 )
 SPECS: dict[str, ParameterSpec] = {p.name: p for p in PARAMETERS}
 DEFAULTS: dict[str, Any] = {p.name: p.default for p in PARAMETERS}

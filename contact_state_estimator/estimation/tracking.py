@@ -1,40 +1,45 @@
-"""The current contact situation over time: a discrete Bayes filter over the task's situations.
+"""The current contact situation over time: a hidden Markov model over the task's situations.
 
 The state is the situation the parts are in; the filter is the forward pass
-of a hidden Markov model, one step per sample.
+of the model, one step per sample.  docs/tracking.md derives each part.
 
-- **Transitions.**  Between two samples ``dt`` apart the state stays with
-  probability ``exp(-dt / mean_dwell)``.  Otherwise it moves to one of its
-  *successors*: by default the situations reached by making contacts (a
-  superset of its contacts) or by breaking them (a subset), not both at
-  once; a task file's ``transitions:`` map replaces the successors of the
-  situations it lists.  The moving probability goes to each successor in
-  proportion to its prior, with one normaliser for all situations, so the
-  chain's stationary law is the prior.
-- **Likelihood.**  1 for a situation in the sample's fused compatible set,
-  ``leak`` for the others (one outlier lowers the true state by ``leak``
-  but does not remove it), times the contact weight below.
-- **Prior.**  ``contact_penalty ** n`` for a situation of ``n`` contacts
-  (normalised).  It is the initial belief (and the belief after a reset),
-  and it weights where the state goes when it moves.  It also enters every
-  update, as ``contact_penalty ** (n dt / 1 ms)``: the modelling choice.
-  Force can never rule out a superset (any contact may carry no force), so
-  between a situation and its supersets the data alone cannot decide, and a
-  superset that an outlier once favoured would never be corrected.  A
-  situation with more contacts spreads its wrenches over a larger set, so a
-  sample that fits both is a little more likely under the simpler one: ties
-  drift to the simpler explanation, at a rate set per millisecond so that it
-  is the same at any input rate.  A superset wins as soon as samples fit it
-  and not the simpler one.
+- **Likelihood**, from a model of the measurement.  A situation explains a
+  sample when the sample's fused set (force and pose) holds it.  Each
+  contact's force magnitude is exponential with scale ``force_scale`` (N).
+  A contact that the sample does not need must carry less than the force
+  that the resolution box hides along its line (its *hidden force* ``h``,
+  :func:`hidden_force`), which it does with probability
+  ``rho = 1 - exp(-h / force_scale)``, about ``h / force_scale``.  So a fused
+  situation ``s`` explains the sample with the factor
+  ``max over the minimal fused t inside s of prod(rho_c, c in s but not t)``:
+  1 for a minimal fused situation, about ``rho`` for each extra contact.
+  With probability ``outlier_rate`` the sample is an outlier, which is as
+  likely under every situation: the likelihood is
+  ``(1 - outlier_rate) * factor + outlier_rate``, and a situation that is
+  not fused gets ``outlier_rate``.  An uninformative sample (free is
+  fused) favours free by about ``1 / rho`` per contact.
+- **Transitions.**  A situation lasts on between samples ``dt`` apart with
+  probability ``exp(-dt / dwell)`` (its ``dwell`` from the task file, else
+  ``mean_dwell``).  When it ends, the parts go to a situation that breaks
+  some of its contacts or makes some (any number at once), each equally
+  likely; a move that both breaks and makes contacts has :data:`SIDEWAYS`
+  times that weight.  A task file's ``transitions:`` map gives the only
+  successors of the situations it lists.
+- **Estimate.**  The most probable situation (a tie within rounding,
+  :data:`TIE`, goes to the situation listed first), unless that has been
+  outside the samples' fused sets for more than :data:`OUTLIER_RUN` samples
+  in a row: then the most probable fused situation, or :data:`NONE` when
+  nothing is compatible.  So the estimate is in the sample's fused set
+  except during a run of at most ``OUTLIER_RUN`` samples.
 
-The estimate is the most probable situation (a tie within rounding, :data:`TIE`, goes to the
-situation listed first); its probability is that situation's posterior.
+Every likelihood is at least ``outlier_rate`` and at most 1, and the belief
+is normalised at every step: nothing underflows, whatever the parameters.
 """
 
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 from typing import Sequence
 
@@ -42,52 +47,163 @@ import numpy as np
 
 from .. import compiled
 from ..geometry.cones import BoolArray, FloatArray
+from ..geometry.contact import BasicContact, cross2
 from ..tasks.task import Task
 
-#: The time over which ``contact_penalty`` applies once in the likelihood (s): the weight per sample is
-#: ``contact_penalty ** (contacts * dt / PENALTY_STEP)``, the same per second at any input rate.
-PENALTY_STEP = 1e-3
 #: Longest time step (s): a gap in the input counts as at most this long.
 MAX_STEP = 1.0
-#: A posterior summing below this (every situation ruled out many times) restarts from the prior.
-UNDERFLOW = 1e-200
+#: A posterior summing to this or less restarts from the prior (a guard: with outlier_rate > 0 it cannot).
+UNDERFLOW = 1e-300
 #: Posteriors within this relative difference of the largest tie, and a tie goes to the situation listed
 #: first: situations that no sample has told apart (two symmetric contacts, say) have equal posteriors up to
 #: rounding, and rounding must not choose between them (nor make the estimate flicker between them).
 TIE = 1e-9
-
-
-def most_probable(posterior: FloatArray) -> int:
-    """The index of the estimate: the first posterior within :data:`TIE` of the largest."""
-    return int(np.argmax(posterior >= posterior.max() * (1.0 - TIE)))
+#: Samples in a row that the estimate may spend outside the samples' fused sets (a run of outliers).
+OUTLIER_RUN = 3
+#: The weight of a move that both breaks and makes contacts, against one that only breaks or only makes.
+SIDEWAYS = 0.1
+#: The estimate once nothing has been compatible for more than OUTLIER_RUN samples in a row.
+NONE = -1
+#: The resolution box the node's defaults give (N, N, N*m): the TrackingSettings default.
+DEFAULT_EPS = (0.0625, 0.0625, 0.001)
 
 
 @dataclass(frozen=True)
 class TrackingSettings:
-    """The filter's parameters (the node's ``tracking.*``)."""
+    """The model's parameters: the node's ``tracking.*``, and the sensor's box and pose."""
 
-    mean_dwell: float = 0.5         #: s, expected time in one situation
-    leak: float = 0.01              #: likelihood of a situation that is not compatible
-    contact_penalty: float = 0.99   #: prior factor per contact (and per contact and ms in the likelihood)
+    mean_dwell: float = 0.2        #: s, expected time in one situation (a task file's ``dwell`` overrides it)
+    force_scale: float = 5.0       #: N, the scale of a loaded contact's force magnitude
+    outlier_rate: float = 0.01     #: the share of samples that say nothing about the situation
+    eps: tuple[float, float, float] = DEFAULT_EPS   #: the resolution box's half-widths, sensor axes
+    sensor_pose: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))   #: (x, y, yaw) in the task frame
+
+
+def most_probable(posterior: FloatArray) -> int:
+    """The index of the first posterior within :data:`TIE` of the largest."""
+    return int(np.argmax(posterior >= posterior.max() * (1.0 - TIE)))
+
+
+def contains(task: Task) -> BoolArray:
+    """``(S, S)``: ``[s, t]`` True when every contact of situation t is one of situation s (t = s too)."""
+    sets = [frozenset(s.contacts) for s in task.situations]
+    return np.array([[b <= a for b in sets] for a in sets], dtype=bool).reshape(len(sets), len(sets))
+
+
+def proper_subsets(task: Task) -> BoolArray:
+    """``(S, S)``: ``[t, u]`` True when u's contacts are a proper subset of t's."""
+    inside = contains(task)
+    return np.asarray(inside & ~np.eye(len(inside), dtype=bool))
+
+
+def to_sensor(sensor_pose: Sequence[float]) -> FloatArray:
+    """The 3x3 map of a planar wrench from the task frame to a sensor at ``(x, y, yaw)`` (torque about it)."""
+    x, y, yaw = (float(v) for v in sensor_pose)
+    c, s = math.cos(yaw), math.sin(yaw)
+    to_task = np.array([[c, -s, 0.0], [s, c, 0.0], [x * s - y * c, x * c + y * s, 1.0]])
+    return np.asarray(np.linalg.inv(to_task))
+
+
+def hidden_force(contact: BasicContact, eps: Sequence[float], sensor_pose: Sequence[float] = (0.0, 0.0, 0.0),
+                 ) -> float:
+    """The largest force along the contact's nominal line that the resolution box hides (N).
+
+    The unit force along the nominal normal through the region's centroid,
+    seen in the sensor's axes, is the wrench ``u``; a force ``f`` on that
+    line stays inside the box while ``f |u_k| <= eps_k`` on every axis.
+    """
+    direction = np.array([math.cos(contact.normal), math.sin(contact.normal)])
+    centre = contact.region.mean(axis=0)
+    u = to_sensor(sensor_pose) @ np.array([direction[0], direction[1], float(cross2(centre, direction))])
+    return float(min(e / abs(v) for e, v in zip(eps, u) if abs(v) > 0.0))
+
+
+def unloaded(task: Task, settings: TrackingSettings) -> FloatArray:
+    """``(C,)``: each contact's chance of carrying less than its hidden force, ``1 - exp(-h / force_scale)``."""
+    return np.array([-math.expm1(-hidden_force(c, settings.eps, settings.sensor_pose) / settings.force_scale)
+                     for c in task.contacts])
+
+
+def explained(task: Task, settings: TrackingSettings) -> FloatArray:
+    """``(S, S)``: ``[s, t]`` the likelihood factor of s on a sample that t, inside s, explains alone.
+
+    ``prod(rho_c, c in s but not t)``: every contact that s has and t lacks
+    carries no visible force.  0 where t is not inside s; 1 on the diagonal.
+    """
+    rho = dict(zip((c.name for c in task.contacts), unloaded(task, settings).tolist()))
+    inside = contains(task)
+    out = np.zeros(inside.shape)
+    for i, s in enumerate(task.situations):
+        for j, t in enumerate(task.situations):
+            if inside[i, j]:
+                out[i, j] = math.prod(rho[c] for c in set(s.contacts) - set(t.contacts))
+    return out
 
 
 def successors(task: Task) -> BoolArray:
-    """``(S, S)``: ``[i, j]`` True when situation j may follow situation i."""
-    sets = [frozenset(s.contacts) for s in task.situations]
-    out = np.array([[a != b and (a < b or b < a) for b in sets] for a in sets], dtype=bool).reshape(
-        len(sets), len(sets))
+    """``(S, S)``: ``[i, j]`` True when situation j may follow situation i (any other situation, by default)."""
+    n = len(task.situations)
+    out = ~np.eye(n, dtype=bool)
     names = task.situation_names
     for name, allowed in task.transitions.items():
         row = names.index(name)
         out[row] = False
-        out[row, [names.index(n) for n in allowed]] = True
-    return out
+        out[row, [names.index(m) for m in allowed]] = True
+    return np.asarray(out)
 
 
-def prior(task: Task, contact_penalty: float) -> FloatArray:
-    """``(S,)``: ``contact_penalty ** contacts``, normalised."""
-    weights = np.array([contact_penalty ** len(s.contacts) for s in task.situations], dtype=np.float64)
-    return np.asarray(weights / weights.sum())
+def transitions(task: Task) -> FloatArray:
+    """``(S, S)``: where a situation goes when it ends; each row sums to 1 (0: it has no successor).
+
+    Among the :func:`successors`, one that only breaks or only makes
+    contacts has weight 1, one that does both :data:`SIDEWAYS`; a task
+    file's ``transitions:`` list gives its successors weight 1 each.
+    """
+    sets = [frozenset(s.contacts) for s in task.situations]
+    allowed = successors(task)
+    listed = {task.situation_names.index(name) for name in task.transitions}
+    weights = np.zeros(allowed.shape)
+    for i, a in enumerate(sets):
+        for j, b in enumerate(sets):
+            if allowed[i, j]:
+                weights[i, j] = 1.0 if i in listed or a < b or b < a else SIDEWAYS
+    totals = weights.sum(axis=1, keepdims=True)
+    return np.asarray(np.divide(weights, totals, out=np.zeros_like(weights), where=totals > 0))
+
+
+def end_rates(task: Task, mean_dwell: float) -> FloatArray:
+    """``(S,)``: how often each situation ends, 1 / dwell (per second): the task file's dwell, else mean_dwell."""
+    return np.array([1.0 / task.dwell.get(s.name, mean_dwell) for s in task.situations])
+
+
+def posterior_after(belief: FloatArray, move: FloatArray, explain: FloatArray, proper: BoolArray,
+                    rate: FloatArray, prior: FloatArray, fused: BoolArray, dt: float, outlier: float) -> FloatArray:
+    """The posterior one sample on: the numpy twin of :func:`..compiled.inner_loops.tracker_step`'s."""
+    stay = np.exp(-dt * rate)
+    predicted = stay * belief + ((1.0 - stay) * belief) @ move
+    minimal = fused & ~(proper & fused[None, :]).any(axis=1)
+    best = (explain * minimal[None, :]).max(axis=1) if minimal.any() else np.zeros(len(belief))
+    likelihood = (1.0 - outlier) * np.where(fused, best, 0.0) + outlier
+    likelihood /= likelihood.max()   # (the posterior does not change; the largest factor is 1, so none underflows)
+    posterior = likelihood * predicted
+    total = float(posterior.sum())
+    if not total > UNDERFLOW:
+        posterior = prior * likelihood
+        total = float(posterior.sum())
+    return np.asarray(posterior / total)
+
+
+def choose(posterior: FloatArray, fused: BoolArray, outside: int) -> tuple[int, int]:
+    """(the estimate, the samples in a row it has been outside the fused sets, this one included)."""
+    best = most_probable(posterior)
+    if fused[best]:
+        return best, 0
+    outside += 1
+    if outside <= OUTLIER_RUN:
+        return best, outside
+    if not fused.any():
+        return NONE, outside
+    return most_probable(np.where(fused, posterior, -1.0)), outside
 
 
 class Tracker:
@@ -96,22 +212,13 @@ class Tracker:
     def __init__(self, task: Task, settings: TrackingSettings) -> None:
         self.settings = settings
         self.names = task.situation_names
-        self.prior = prior(task, settings.contact_penalty)
-        # The likelihood of a sample: the prior's weight where compatible (a situation with more contacts
-        # spreads its wrenches wider, so a sample that fits both is more likely under the simpler one),
-        # leak times that where not.  Kept as the weight over one second, raised to each step's dt.
-        contacts = np.array([len(s.contacts) for s in task.situations], dtype=np.float64)
-        self._per_second: FloatArray = np.power(settings.contact_penalty, contacts / PENALTY_STEP)
-        allowed = successors(task)
-        # Moving from i to j has weight prior[j] / Z with one Z for every i (the largest row sum): the
-        # chain is then reversible with the prior as its stationary law (prior[i] P[i, j] is symmetric
-        # where the successor relation is), so a long stretch of ambiguous samples drifts towards the
-        # prior among the compatible situations, not towards the best-connected ones.  What a row
-        # does not move, stays.
-        weights = allowed * self.prior[None, :]
-        z = float(weights.sum(axis=1).max()) or 1.0
-        self._move = weights / z
-        self._move[np.diag_indices_from(self._move)] += 1.0 - self._move.sum(axis=1)
+        n = len(self.names)
+        #: The initial belief (and the belief after a reset): every situation alike.
+        self.prior: FloatArray = np.full(n, 1.0 / n)
+        self._move = np.ascontiguousarray(transitions(task))
+        self._explain = np.ascontiguousarray(explained(task, settings))
+        self._proper = np.ascontiguousarray(proper_subsets(task))
+        self._rate = np.ascontiguousarray(end_rates(task, settings.mean_dwell))
         #: The compiled step (:mod:`..compiled`), or None: numpy.
         self.loops: compiled.Loops | None = compiled.loops()
         self.reset()
@@ -120,66 +227,57 @@ class Tracker:
         """Back to the prior, with no time since a change."""
         self.belief: FloatArray = self.prior.copy()
         self.estimate = most_probable(self.belief)
+        self.outside = 0   #: samples in a row the estimate has been outside the fused sets
         self.changed_at: float | None = None
         self.last_stamp: float | None = None
 
     def step(self, fused: BoolArray | Sequence[bool], stamp: float) -> int:
-        """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate's index."""
-        belief = self.belief
-        dt, stay = self.advance(stamp)
+        """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate (or NONE)."""
+        flags = np.ascontiguousarray(fused, dtype=np.bool_)
+        dt = self.advance(stamp)
         if self.loops is not None:   # the same arithmetic in one compiled call
-            estimate, posterior = self.loops.tracker_step(
-                belief, self._move, self._per_second, self.prior, np.ascontiguousarray(fused, dtype=np.bool_), dt,
-                stay, self.settings.leak, UNDERFLOW, TIE)
-            return self.settle(int(estimate), posterior, stamp)
-        if dt > 0.0:
-            predicted = belief @ self._move
-            predicted *= 1.0 - stay
-            predicted += stay * belief
-        else:
-            predicted = belief
-        weight = self._per_second ** dt   # contact_penalty ** (contacts * dt / PENALTY_STEP)
-        likelihood = np.where(fused, weight, weight * self.settings.leak)
-        posterior = likelihood * predicted
-        total = float(posterior.sum())
-        if not total > UNDERFLOW:
-            posterior = self.prior * likelihood
-            total = float(posterior.sum())
-        posterior /= total
-        return self.settle(most_probable(posterior), posterior, stamp)
+            estimate, posterior, outside = self.loops.tracker_step(
+                self.belief, self._move, self._explain, self._proper, self._rate, self.prior, flags, dt,
+                self.settings.outlier_rate, UNDERFLOW, TIE, self.outside, OUTLIER_RUN)
+            return self.settle(int(estimate), posterior, int(outside), stamp)
+        posterior = posterior_after(self.belief, self._move, self._explain, self._proper, self._rate, self.prior,
+                                    flags, dt, self.settings.outlier_rate)
+        estimate, outside = choose(posterior, flags, self.outside)
+        return self.settle(estimate, posterior, outside, stamp)
 
-    def advance(self, stamp: float) -> tuple[float, float]:
-        """Start the step to ``stamp``: (dt, the weight of staying), the stamp kept.
-
-        Steps carry dt forward: ``stay * belief + (1 - stay) * belief @ move``,
-        with no matrix per step length (sensor stamps jitter, so step lengths
-        rarely repeat).  The first step only updates (dt 0).
-        """
+    def advance(self, stamp: float) -> float:
+        """Start the step to ``stamp``: its dt (0 for the first, at most :data:`MAX_STEP`); the stamp kept."""
         if self.last_stamp is None:
             self.changed_at = stamp
             dt = 0.0
         else:
             dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
         self.last_stamp = stamp
-        return dt, math.exp(-dt / self.settings.mean_dwell)
+        return dt
 
-    def settle(self, estimate: int, posterior: FloatArray, stamp: float) -> int:
-        """End the step begun by :meth:`advance` with its ``posterior`` and ``estimate``; return the estimate."""
+    def settle(self, estimate: int, posterior: FloatArray, outside: int, stamp: float) -> int:
+        """End the step begun by :meth:`advance`; return the estimate."""
         self.belief = posterior
+        self.outside = outside
         if estimate != self.estimate:
             self.estimate = estimate
             self.changed_at = stamp
         return estimate
 
     @property
-    def model(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(move, per_second, prior): the arrays :func:`compiled.inner_loops.tracker_step` takes."""
-        return self._move, self._per_second, self.prior
+    def model(self) -> tuple[FloatArray, FloatArray, BoolArray, FloatArray, FloatArray]:
+        """(move, explain, proper, rate, prior): the arrays :func:`compiled.inner_loops.tracker_step` takes."""
+        return self._move, self._explain, self._proper, self._rate, self.prior
 
     @property
     def probability(self) -> float:
-        """The estimate's posterior probability."""
-        return float(self.belief[self.estimate])
+        """The estimate's posterior probability (0 for NONE)."""
+        return float(self.belief[self.estimate]) if self.estimate >= 0 else 0.0
+
+    @property
+    def estimate_name(self) -> str:
+        """The estimate's situation name ('' for NONE)."""
+        return self.names[self.estimate] if self.estimate >= 0 else ''
 
     def time_in_estimate(self, stamp: float) -> float:
         """Seconds from the last change of the estimate to ``stamp``."""
@@ -207,4 +305,10 @@ class Tracker:
     def carry_from(self, other: Tracker) -> None:
         """Continue from ``other``'s state (same situations; new parameters, or the same)."""
         self.belief = other.belief.copy()
-        self.estimate, self.changed_at, self.last_stamp = other.estimate, other.changed_at, other.last_stamp
+        self.estimate, self.outside = other.estimate, other.outside
+        self.changed_at, self.last_stamp = other.changed_at, other.last_stamp
+
+
+def probability_of(estimate: int, posterior: FloatArray) -> float:
+    """The published probability of an estimate: its posterior, 0 for NONE."""
+    return float(posterior[estimate]) if estimate >= 0 else 0.0

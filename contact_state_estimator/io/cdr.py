@@ -292,6 +292,7 @@ class EstimateEncoder:
     def __init__(self, task: str, names: Sequence[str]) -> None:
         self._task = _string(task)
         self._names = [_string(n) for n in names]
+        self._none = _string('')   #: the estimate's string when there is none (index -1)
         self._frames = SituationsEncoder(task, names)   # its bounded frame cache
         self._heads: dict[tuple[int, int], bytes] = {}   #: (frame_id's end modulo 8, estimate) -> bytes after it
         self._fused: dict[bytes, bytes] = {}             #: fused mask -> its string sequence
@@ -307,7 +308,7 @@ class EstimateEncoder:
     def prepare(self, fused_sets: Iterable[BoolArray]) -> None:
         """Encode ahead every estimate's strings (for any frame_id) and these fused masks."""
         for position in (0, 4):
-            for estimate in range(len(self._names)):
+            for estimate in range(-1, len(self._names)):
                 self._head(position, estimate)
         for fused in fused_sets:
             self._fused_strings(fused)
@@ -322,7 +323,7 @@ class EstimateEncoder:
         cached = self._heads.get(key)
         if cached is None:
             parts = []
-            for chunk in (self._task, self._names[estimate]):
+            for chunk in (self._task, self._names[estimate] if estimate >= 0 else self._none):
                 pad = _pad(position, 4)
                 parts.append(b'\x00' * pad + chunk)
                 position += pad + len(chunk)

@@ -158,8 +158,8 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
           subsets_t: np.ndarray, pose: np.ndarray, task: np.ndarray, names: np.ndarray, starts: np.ndarray,
           notes: np.ndarray, note_starts: np.ndarray, scratch: np.ndarray, scratch_bytes: np.ndarray,
           compatible: np.ndarray, fused: np.ndarray, result: np.ndarray, estimate: np.ndarray,
-          out_i: np.ndarray, belief: np.ndarray, move: np.ndarray, per_second: np.ndarray, prior: np.ndarray,
-          state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray, run_f: np.ndarray, run_i: np.ndarray,
+          out_i: np.ndarray, belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
+          rate: np.ndarray, prior: np.ndarray, state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray, run_f: np.ndarray, run_i: np.ndarray,
           key: np.ndarray, held_result: np.ndarray, held_estimate: np.ndarray) -> int:
     """Serve the subscription until a reason to return (CHANGED, DUE, IDLE, FALLBACK, ERROR); compiled only.
 
@@ -216,9 +216,11 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
             times[MAXIMUM] = max(times[MAXIMUM], seconds)
             if run_i[mp.ON_CHANGE]:   # the tracker first: its estimate and fused set are part of the run's key
                 if tracking:
-                    track_message(data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,
-                                  task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
-                close, samples = run_step(compatible, fused, state_i[0], tracking, now[1] * 1e-9, run_f, run_i, key)
+                    track_message(data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior, state_f,
+                                  state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate,
+                                  out_i)
+                close, samples = run_step(compatible, fused, state_i[mp.ESTIMATE_AT], tracking, now[1] * 1e-9, run_f,
+                                          run_i, key)
                 if close > 0:
                     code = send(results, estimates, outputs, held_result, run_i[mp.HELD_LENGTH], held_estimate,
                                 run_i[mp.HELD_ESTIMATE_LENGTH], close, run_i, counters)
@@ -245,8 +247,8 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
             # has its result published or counted unsent)
             count_sample(counters, out_i)
             if tracking:
-                track_message(data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i,
-                              task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
+                track_message(data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior, state_f,
+                              state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
                 if cfg_i[mp.TO_ESTIMATE]:
                     if put_out(estimates, outputs, 1, estimate, out_i[mp.ESTIMATE_LENGTH], counters) != RCL_RET_OK:
                         return ERROR
@@ -384,12 +386,12 @@ def rehearse(model: MessageModel, messages: list[bytes]) -> None:
         model.data[:n] = np.frombuffer(data[:n], dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
          task, names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate,
-         out_i, belief, move, per_second, prior, state_f, state_i, *_) = model.arguments()
+         out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = model.arguments()
         if functions.classify_message(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes,
                                       target_start, target_pieces, subsets_t, pose, task, names, starts, scratch,
                                       scratch_bytes, compatible, fused, result, out_i) == mp.HANDLED and tracking:
-            functions.track_message(model.data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f,
-                                    state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes,
+            functions.track_message(model.data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior,
+                                    state_f, state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes,
                                     estimate, out_i)
 
 

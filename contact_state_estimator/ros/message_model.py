@@ -23,7 +23,7 @@ from ..estimation.estimator import Estimator
 from ..estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import ON_CHANGE
-from ..estimation.tracking import MAX_STEP, TIE, UNDERFLOW
+from ..estimation.tracking import MAX_STEP, OUTLIER_RUN, TIE, UNDERFLOW
 from ..io.cdr import EstimateEncoder, _string
 
 #: Bytes of each output buffer: a message that would not fit is left to the Python path.
@@ -60,13 +60,13 @@ class MessageModel:
         cfg_f[mp.EPS:mp.EPS + 3] = estimator._eps_list
         tracker = fusion.tracker
         if tracker is not None:
-            cfg_f[mp.MEAN_DWELL] = tracker.settings.mean_dwell
-            cfg_f[mp.LEAK] = tracker.settings.leak
+            cfg_f[mp.OUTLIER_AT] = tracker.settings.outlier_rate
         cfg_f[mp.UNDERFLOW_AT], cfg_f[mp.TIE_AT], cfg_f[mp.MAX_STEP_AT] = UNDERFLOW, TIE, MAX_STEP
         cfg_f[mp.POSE_TIMEOUT] = fusion.settings.pose_timeout
         cfg_i = np.zeros(mp.CFG_I, dtype=np.int64)
         cfg_i[mp.AXIS_A], cfg_i[mp.AXIS_B], cfg_i[mp.AXIS_N] = a, b, n
         cfg_i[mp.CHECK_FRAME] = 1 if config.frame_id else 0
+        cfg_i[mp.RUN_AT] = OUTLIER_RUN
         self.cfg_f, self.cfg_i = cfg_f, cfg_i
         self.frame = np.frombuffer(config.frame_id.encode('utf-8'), dtype=np.uint8).copy()
         self.separating = arrays   #: (augmented, piece_start, piece_axes, target_start, target_pieces)
@@ -76,14 +76,13 @@ class MessageModel:
         self.names, self.starts = _chunks(list(estimator.names))
         self.notes, self.note_starts = _chunks(['', NO_GEOMETRY, NO_POSE])
         if tracker is not None:
-            move, per_second, prior = tracker.model
-            self.tracker_model = (np.ascontiguousarray(move), np.ascontiguousarray(per_second),
-                                  np.ascontiguousarray(prior))
-        else:
-            self.tracker_model = (np.zeros((s, s)), np.ones(s), np.ones(s) / s)
+            self.tracker_model: tuple[np.ndarray, ...] = tuple(np.ascontiguousarray(a) for a in tracker.model)
+        else:   # (move, explain, proper, rate, prior) of a model that is never stepped
+            self.tracker_model = (np.zeros((s, s)), np.eye(s), np.zeros((s, s), dtype=np.bool_), np.ones(s),
+                                  np.ones(s) / s)
         self.belief = np.zeros(s)
         self.state_f = np.full(2, math.nan)
-        self.state_i = np.zeros(1, dtype=np.int64)
+        self.state_i = np.zeros(mp.STATE_I, dtype=np.int64)
         # buffers
         self.scratch = np.zeros(1)
         self.scratch_bytes = self.scratch.view(np.uint8)
@@ -165,7 +164,8 @@ class MessageModel:
             self.belief[:] = tracker.belief
             self.state_f[mp.LAST_STAMP] = math.nan if tracker.last_stamp is None else tracker.last_stamp
             self.state_f[mp.CHANGED_AT] = math.nan if tracker.changed_at is None else tracker.changed_at
-            self.state_i[0] = tracker.estimate
+            self.state_i[mp.ESTIMATE_AT] = tracker.estimate
+            self.state_i[mp.OUTSIDE_AT] = tracker.outside
         latest = fusion.latest_pose
         if fusion.configuration is None:
             self.cfg_i[mp.POSE_MODE] = mp.NO_GEOMETRY_MODE
@@ -188,7 +188,7 @@ class MessageModel:
         if key is not None:   # compatible.tobytes(), then with tracking fused.tobytes() and the estimate's 4 bytes
             self.key[:s] = np.frombuffer(key[:s], dtype=np.bool_)
             self.key[s:] = np.frombuffer(key[s:2 * s], dtype=np.bool_) if tracking else False
-            self.run_i[mp.KEY_ESTIMATE] = int.from_bytes(key[2 * s:], 'little') if tracking else 0
+            self.run_i[mp.KEY_ESTIMATE] = int.from_bytes(key[2 * s:], 'little', signed=True) if tracking else 0
         self.run_i[mp.PENDING] = pending
         self.run_f[mp.LAST_EMISSION] = last
         if held is None or held == self.held_situations:   # nothing held, or what the loop held itself
@@ -224,7 +224,7 @@ class MessageModel:
             if self.run_i[mp.KEY_SET]:
                 key = self.key[:s].tobytes()
                 if tracking:
-                    key += self.key[s:].tobytes() + int(self.run_i[mp.KEY_ESTIMATE]).to_bytes(4, 'little')
+                    key += self.key[s:].tobytes() + int(self.run_i[mp.KEY_ESTIMATE]).to_bytes(4, 'little', signed=True)
             pending = int(self.run_i[mp.PENDING])
             self.policy.restore(key, pending, float(self.run_f[mp.LAST_EMISSION]))
             if pending:
@@ -241,7 +241,8 @@ class MessageModel:
             return   # nothing was tracked since the load
         changed = float(self.state_f[mp.CHANGED_AT])
         tracker.belief = self.belief.copy()
-        tracker.estimate = int(self.state_i[0])
+        tracker.estimate = int(self.state_i[mp.ESTIMATE_AT])
+        tracker.outside = int(self.state_i[mp.OUTSIDE_AT])
         tracker.last_stamp = last
         tracker.changed_at = None if math.isnan(changed) else changed
 

@@ -58,6 +58,7 @@ from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
 from ..estimation.statistics import LIVE_EMPTY, LIVE_RETURN_CODE, Statistics
 from ..estimation.tare import TareCollector, TareError
+from ..estimation.tracking import probability_of
 from ..io.cdr import (
     CdrError,
     EstimateEncoder,
@@ -264,11 +265,11 @@ class _Snapshot:
             if fusion.tracker is not None:
                 fused, used, note, estimate, time_in = (tracked if tracked is not None
                                                         else fusion.update_one(s.compatible, k * 1e-3))
-                _ = fused.tobytes() + estimate.to_bytes(4, 'little')
+                _ = fused.tobytes() + estimate.to_bytes(4, 'little', signed=True)
                 belief = fusion.tracker.belief
-                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
+                self.estimates.encode_prefix(0, 0, frame, estimate, probability_of(estimate, belief), belief, time_in,
                                              fused, used, note)
-                self.estimates.encode_prefix(0, 0, frame, estimate, float(belief[estimate]), belief, time_in,
+                self.estimates.encode_prefix(0, 0, frame, estimate, probability_of(estimate, belief), belief, time_in,
                                              np.flatnonzero(fused).tolist(), used, note)   # fused, uncached
         self.messages = messages
         if self.model is not None:
@@ -711,13 +712,13 @@ class ContactStateEstimatorNode(Node):
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
 
         def estimated() -> bytes:
-            return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, float(belief[estimate]), belief,
+            return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, probability_of(estimate, belief), belief,
                                                     time_in, fused, used, note)
         if snapshot.every_sample:
             if tracking and self._to_estimate:
                 self._send_estimate(estimated(), 1)
             return
-        key = s.key + fused.tobytes() + estimate.to_bytes(4, 'little') if tracking else s.key   # choose()'s key
+        key = s.key + fused.tobytes() + estimate.to_bytes(4, 'little', signed=True) if tracking else s.key   # choose()'s key
         emissions = snapshot.policy.step(key, time.monotonic())
         if not emissions:   # on_change, the run goes on: this input is its result so far
             if snapshot.policy.pending:
@@ -768,13 +769,13 @@ class ContactStateEstimatorNode(Node):
             if not snapshot.every_sample:   # on_change: a run also ends when the estimate or fused set does
                 extra = [b''] * len(ok)
                 for k, r in enumerate(rows):
-                    extra[int(r)] = fused.fused[k].tobytes() + int(fused.estimate[k]).to_bytes(4, 'little')
+                    extra[int(r)] = fused.fused[k].tobytes() + int(fused.estimate[k]).to_bytes(4, 'little', signed=True)
 
             def estimate_of(i: int) -> bytes:
                 k = position[i]
                 e = int(fused.estimate[k])
                 return snapshot.estimates.encode_prefix(
-                    sec[i], nanosec[i], frames[i], e, float(fused.posterior[k, e]), fused.posterior[k],
+                    sec[i], nanosec[i], frames[i], e, probability_of(e, fused.posterior[k]), fused.posterior[k],
                     float(fused.time_in_estimate[k]), fused.fused[k], bool(fused.configuration_used[k]),
                     fused.note[k])
         to_estimate = self._to_estimate and estimate_of is not None
@@ -962,7 +963,7 @@ class ContactStateEstimatorNode(Node):
         fusion = self._snapshot.fusion
         if fusion.tracker is not None:
             tracker = fusion.tracker
-            values += [('tracking', 'on'), ('current estimate', tracker.names[tracker.estimate]),
+            values += [('tracking', 'on'), ('current estimate', tracker.estimate_name or '(none compatible)'),
                        ('estimate probability', f'{tracker.probability:.3f}')]
         else:
             values.append(('tracking', 'off'))

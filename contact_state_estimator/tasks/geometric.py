@@ -56,7 +56,7 @@ from .validation import Where, parse_point, parse_polygon
 
 MOVING = 'moving'
 TOP_KEYS = {'task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction', 'domains',
-            'basic_contacts', 'situations', 'transitions'}
+            'basic_contacts', 'situations', 'transitions', 'dwell'}
 STATIC_KEYS = {'polygon', 'uncertainty'}
 UNCERTAINTY_KEYS = {'position', 'orientation', 'centre'}
 CONTACT_KEYS = {'vertex', 'edge', 'friction'}
@@ -297,7 +297,7 @@ def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
                           for m in derived}
         if per:
             out['situation_contacts'] = per
-    for key in ('frame_id', 'description', 'transitions'):
+    for key in ('frame_id', 'description', 'transitions', 'dwell'):
         if key in data:
             out[key] = data[key]
     return out

@@ -101,6 +101,7 @@ class Task:
         situation_contacts: Mapping[str, Sequence[BasicContact]] | None = None,
         geometry: TaskGeometry | None = None,
         transitions: Mapping[str, Sequence[str]] | None = None,
+        dwell: Mapping[str, float] | None = None,
     ) -> None:
         """A task; raises TaskError.
 
@@ -108,10 +109,12 @@ class Task:
         (same names as ``contacts``): their domains are built from those instead of the shared ones.
         ``geometry``: the parts, for a task from a geometric file (the configuration test needs them).
         ``transitions``: for some situations, the only situations that may follow them (the tracker's
-        default is every situation reached by making or by breaking contacts).
+        default is every other situation).  ``dwell``: for some situations, the expected time in them (s;
+        the tracker's ``mean_dwell`` for the others).
         """
         self.geometry = geometry
         self.transitions = {k: tuple(v) for k, v in (transitions or {}).items()}
+        self.dwell = {k: float(v) for k, v in (dwell or {}).items()}
         self.name = name
         self.frame_id = frame_id
         self.source = source

@@ -32,7 +32,9 @@ MAX_REGION_POINTS = 64
 MAX_SITUATION_CONTACTS = 16
 
 TOP_KEYS = {'task', 'frame_id', 'description', 'basic_contacts', 'situations', 'situation_contacts',
-            'transitions'}
+            'transitions', 'dwell'}
+#: Bounds of a situation's expected dwell (s), the tracker's.
+DWELL_MIN, DWELL_MAX = 1e-4, 3600.0
 CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
 
 
@@ -206,9 +208,10 @@ def task_from_dict(data: Any, source: str = '<task>') -> Task:
         situations.append(_situation(where, key, members, f'situations.{key}', known))
     own = _situation_contacts(where, top.get('situation_contacts', {}), situations)
     transitions = _transitions(where, top.get('transitions', {}), [s.name for s in situations])
+    dwell = _dwell(where, top.get('dwell', {}), [s.name for s in situations])
     try:
         return Task(name, contacts, situations, frame_id=frame_id, source=source, situation_contacts=own,
-                    geometry=geometry, transitions=transitions)
+                    geometry=geometry, transitions=transitions, dwell=dwell)
     except TaskError as exc:
         raise TaskError(f'{source}: {exc}') from None
 
@@ -233,6 +236,18 @@ def _transitions(where: Where, value: Any, names: list[str]) -> dict[str, list[s
         if len(set(successors)) != len(successors):
             where.fail(path, 'a situation is listed twice', successors)
         out[sname] = list(successors)
+    return out
+
+
+def _dwell(where: Where, value: Any, names: list[str]) -> dict[str, float]:
+    """The optional ``dwell`` map: situation -> its expected time (s), for the tracker."""
+    spec = where.mapping(value, 'dwell')
+    out: dict[str, float] = {}
+    for sname, seconds in spec.items():
+        path = f'dwell.{sname}'
+        if sname not in names:
+            where.fail(path, f'unknown situation; situations: {names}', sname)
+        out[sname] = where.number(seconds, path, DWELL_MIN, DWELL_MAX)
     return out
 
 

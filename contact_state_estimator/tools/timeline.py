@@ -170,11 +170,11 @@ class Timeline:
             bars.set_title(title, fontsize=10)
         colours = situation_colours(len(self.names))
         offset = 1 if self.estimates else 0
-        for a, b, j in self.estimates:
-            bars.broken_barh([(a - origin, max(b - a, least))], (-0.4, 0.8), color=colours[j])
+        for a, b, j in self.estimates:   # (j < 0: no estimate, nothing compatible: black, as the bottom row)
+            bars.broken_barh([(a - origin, max(b - a, least))], (-0.4, 0.8), color=colours[j] if j >= 0 else 'k')
             if b - a > span / 12:   # room for the name
-                bars.text((a + b) / 2 - origin, 0, self.names[j], ha='center', va='center', fontsize=7,
-                          clip_on=True)
+                bars.text((a + b) / 2 - origin, 0, self.names[j] if j >= 0 else 'none compatible', ha='center',
+                          va='center', fontsize=7, clip_on=True, color='k' if j >= 0 else 'w')
         for j, spans in enumerate(self.intervals):
             y = j + offset
             bars.broken_barh([(a - origin, max(b - a, least)) for a, b in spans], (y - 0.4, 0.8),

@@ -109,13 +109,13 @@ def _pair(task, settings):
     return numpy_tracker, compiled_tracker
 
 
-@pytest.mark.parametrize('leak', [0.01, 1e-120])
-def test_the_step_gives_the_numpy_filter(leak):
+@pytest.mark.parametrize('outlier_rate', [0.01, 1e-120, 5e-324])
+def test_the_step_gives_the_numpy_filter(outlier_rate):
     """Same estimates, beliefs within rounding: random flags, repeated and jittered stamps, lists, read-only
-    arrays, and (with a tiny leak) posteriors that underflow and restart from the prior."""
+    arrays, and (with a tiny outlier rate) likelihoods that would underflow if they were not scaled."""
     rng = np.random.default_rng(11)
     task = load_task(CORNER)
-    a, b = _pair(task, TrackingSettings(mean_dwell=0.05, leak=leak))
+    a, b = _pair(task, TrackingSettings(mean_dwell=0.05, outlier_rate=outlier_rate))
     n = len(a.prior)
     stamp = 0.0
     for k in range(3000):
@@ -129,7 +129,7 @@ def test_the_step_gives_the_numpy_filter(leak):
         stamp += (0.0, 1e-3, 2.5e-3, 0.7)[k % 4] * (1 + 0.01 * rng.random())
         assert a.step(fused, stamp) == b.step(fused, stamp)
         np.testing.assert_allclose(b.belief, a.belief, rtol=1e-12, atol=1e-300)
-        assert a.changed_at == b.changed_at and a.last_stamp == b.last_stamp
+        assert a.changed_at == b.changed_at and a.last_stamp == b.last_stamp and a.outside == b.outside
     assert a.time_in_estimate(stamp) == b.time_in_estimate(stamp)
 
 
@@ -140,7 +140,7 @@ def test_the_sample_step_is_the_flags_the_pose_and_the_step():
     task = load_task(CORNER)
     kernel = task._kernel(None)
     tracker = Tracker(task, TrackingSettings(mean_dwell=0.05))
-    move, per_second, prior = tracker.model
+    move, explain, proper, rate, prior = tracker.model
     eps = np.array([0.0625, 0.0625, 0.002])
     arrays = (kernel._augmented_for(eps), *kernel.index_arrays())
     loops = compiled.loops()
@@ -153,15 +153,15 @@ def test_the_sample_step_is_the_flags_the_pose_and_the_step():
         pose = rng.random(n) < 0.7
         use_pose = bool(k % 3)
         dt = (0.0, 1e-3, 0.3)[k % 3]
-        stay = float(np.exp(-dt / 0.05))
+        outside = k % 5
         flags = np.ones(n, dtype=bool) if everything else source.separating_axis_flags(*arrays, x, y, z)
         fused = flags & pose if use_pose else flags.copy()
-        estimate, posterior = source.tracker_step(belief, move, per_second, prior, fused, dt, stay, 0.01, 1e-300,
-                                                  1e-9)
+        estimate, posterior, run = source.tracker_step(belief, move, explain, proper, rate, prior, fused, dt, 0.01,
+                                                       1e-300, 1e-9, outside, 3)
         for way in ways:
-            got = way(*arrays, x, y, z, everything, pose, use_pose, belief, move, per_second, prior, dt, stay, 0.01,
-                      1e-300, 1e-9)
+            got = way(*arrays, x, y, z, everything, pose, use_pose, belief, move, explain, proper, rate, prior, dt,
+                      0.01, 1e-300, 1e-9, outside, 3)
             assert got[0].tolist() == flags.tolist() and got[1].tolist() == fused.tolist()
-            assert int(got[2]) == estimate
+            assert int(got[2]) == estimate and int(got[4]) == run
             np.testing.assert_allclose(got[3], posterior, rtol=1e-13, atol=0.0)
         belief = posterior

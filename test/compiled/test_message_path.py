@@ -27,7 +27,7 @@ from contact_state_estimator.estimation.estimator import OK, Estimator, build_co
 from contact_state_estimator.estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion, FusionSettings
 from contact_state_estimator.estimation.output import OutputPolicy
 from contact_state_estimator.estimation.parameters import EVERY_SAMPLE, ON_CHANGE
-from contact_state_estimator.estimation.tracking import TrackingSettings
+from contact_state_estimator.estimation.tracking import TrackingSettings, probability_of
 from contact_state_estimator.io.cdr import (
     EstimateEncoder,
     SituationsEncoder,
@@ -78,7 +78,7 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
         model.data[:n] = np.frombuffer(data, dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
          task_chunk, name_chunks, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result,
-         estimate, out_i, belief, move, per_second, prior, state_f, state_i, *_) = model.arguments()
+         estimate, out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = model.arguments()
         code = classify(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start,
                         target_pieces, subsets_t, pose, task_chunk, name_chunks, starts, scratch, scratch_bytes,
                         compatible, fused, result, out_i)
@@ -114,16 +114,16 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
             assert out_i[mp.RESULT_LENGTH] == 0
         if fusion_a.tracker is None:
             continue
-        track(model.data, cfg_f, cfg_i, fused, belief, move, per_second, prior, state_f, state_i, task_chunk,
+        track(model.data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior, state_f, state_i, task_chunk,
               name_chunks, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)
         model.store()
         fused_a, used, note, estimated, time_in = tracked
         tracker_a, tracker_b = fusion_a.tracker, fusion_b.tracker
         assert np.array_equal(tracker_a.belief, tracker_b.belief), k   # bit for bit
-        assert (tracker_a.estimate, tracker_a.changed_at, tracker_a.last_stamp) == \
-               (tracker_b.estimate, tracker_b.changed_at, tracker_b.last_stamp), k
+        assert (tracker_a.estimate, tracker_a.changed_at, tracker_a.last_stamp, tracker_a.outside) == \
+               (tracker_b.estimate, tracker_b.changed_at, tracker_b.last_stamp, tracker_b.outside), k
         assert np.array_equal(fused, fused_a), k
-        prefix = estimates.encode_prefix(sec, nanosec, frame_id, estimated, float(tracker_a.belief[estimated]),
+        prefix = estimates.encode_prefix(sec, nanosec, frame_id, estimated, probability_of(estimated, tracker_a.belief),
                                          tracker_a.belief, time_in, fused_a, used, note)
         if listening[1]:
             assert bytes(estimate[:out_i[mp.ESTIMATE_LENGTH]]) == EstimateEncoder.finish(prefix, 1), k
@@ -256,7 +256,7 @@ def test_the_run_step_is_the_output_policy_step(tracking):
             compatible = sets[int(rng.integers(3))]
             fused = compatible & (rng.random(s) < 0.9) if rng.random() < 0.2 else compatible.copy()
             estimate = int(rng.integers(2)) if rng.random() < 0.1 else 0
-            key_bytes = compatible.tobytes() + (fused.tobytes() + estimate.to_bytes(4, 'little') if tracking else b'')
+            key_bytes = compatible.tobytes() + (fused.tobytes() + estimate.to_bytes(4, 'little', signed=True) if tracking else b'')
             expected = [(e.row, e.samples) for e in policy.step(key_bytes, now)]
             held, samples = mp.run_step(compatible, fused, estimate, tracking, now, run_f, run_i, key)
             assert ([(-1, held)] if held else []) + ([(0, samples)] if samples else []) == expected
@@ -277,7 +277,7 @@ def test_the_model_carries_the_run_and_its_held_result_both_ways():
     s = len(estimator.names)
     compatible = np.arange(s) % 3 == 0
     fused = compatible & (np.arange(s) % 2 == 0)
-    key = compatible.tobytes() + fused.tobytes() + (7).to_bytes(4, 'little')
+    key = compatible.tobytes() + fused.tobytes() + (7).to_bytes(4, 'little', signed=True)
     policy.restore(key, 4, 12.5)
     result, prefix = b'result bytes', b'estimate prefix'   # (any bytes: the model only carries them)
     assert model.load(True, False, lambda: result, lambda: prefix)
