@@ -53,8 +53,9 @@ def separating_axis_flags(augmented: np.ndarray, piece_start: np.ndarray, piece_
 
 
 def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
-                 rate: np.ndarray, prior: np.ndarray, fused: np.ndarray, dt: float, outlier: float,
-                 underflow: float, tie: float, outside: int, run: int) -> tuple[int, np.ndarray, int]:
+                 rate: np.ndarray, prior: np.ndarray, fused: np.ndarray, dt: float, weight: float, outlier: float,
+                 underflow: float, tie: float, outside: int, run: int, current: int,
+                 switch: float) -> tuple[int, np.ndarray, int]:
     """(estimate, posterior, samples outside the fused set in a row) after one sample ``dt`` s after the last.
 
     :meth:`.Tracker.step`'s arithmetic (:func:`..estimation.tracking.step_numpy`
@@ -62,9 +63,11 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, prop
     ``stay * belief + ((1 - stay) * belief) @ move`` with ``stay = exp(-dt * rate)``;
     the likelihood ``(1 - outlier) * best + outlier``, ``best`` the largest
     ``explain[s, t]`` over the minimal fused ``t`` (0 where ``s`` is not
-    fused); the estimate the most probable (ties within ``tie`` to the
-    first), or after more than ``run`` samples outside the fused set the
-    most probable fused situation (-1 if none).
+    fused), scaled to a largest of 1 and raised to ``weight``; the estimate
+    the most probable (ties within ``tie`` to the first) if it is ``switch``
+    times as probable as the ``current`` one (or that is not fused), or
+    after more than ``run`` samples outside the fused set the most probable
+    fused situation (-1 if none).
     """
     n = belief.shape[0]
     predicted = np.empty(n)
@@ -100,7 +103,7 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, prop
         scale = max(scale, likelihood[s])
     total = 0.0
     for s in range(n):   # scaled so that the largest is 1 (the posterior is the same; nothing underflows)
-        likelihood[s] /= scale
+        likelihood[s] = (likelihood[s] / scale) ** weight
         posterior[s] = likelihood[s] * predicted[s]
         total += posterior[s]
     if not total > underflow:
@@ -117,6 +120,8 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, prop
         if posterior[s] >= largest * (1.0 - tie):
             estimate = s
             break
+    if current >= 0 and current != estimate and fused[current] and posterior[estimate] < switch * posterior[current]:
+        estimate = current   # not probable enough to replace the current estimate
     if fused[estimate]:
         return estimate, posterior, 0
     outside += 1
@@ -138,8 +143,9 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
                 target_start: np.ndarray, target_pieces: np.ndarray, x: float, y: float, z: float,
                 everything: bool, pose: np.ndarray, use_pose: bool,
                 belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray, rate: np.ndarray,
-                prior: np.ndarray, dt: float, outlier: float, underflow: float, tie: float, outside: int,
-                run: int) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, int]:
+                prior: np.ndarray, dt: float, weight: float, outlier: float, underflow: float, tie: float,
+                outside: int, run: int, current: int,
+                switch: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, int]:
     """(compatible, fused, estimate, posterior, outside) of the sample ``(x, y, z)``.
 
     ``compatible`` is :func:`separating_axis_flags`, or all True when
@@ -154,6 +160,6 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
     if use_pose:
         for j in range(fused.shape[0]):
             fused[j] = compatible[j] and pose[j]
-    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, outlier,
-                                                underflow, tie, outside, run)
+    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, weight,
+                                                outlier, underflow, tie, outside, run, current, switch)
     return compatible, fused, estimate, posterior, outside

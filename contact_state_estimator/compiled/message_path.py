@@ -33,7 +33,8 @@ MAX_STRING = 1 << 16       #: longest frame_id read here (as :data:`..io.cdr.MAX
 # cfg_f: the sample's arithmetic (Estimator.in_plane), the tracker's constants
 SIGN, BIAS, TO_TASK, EPS, OUTLIER_AT, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_STAMP, POSE_TIMEOUT = (
     0, 1, 7, 16, 19, 20, 21, 22, 23, 24)
-CFG_F = 25
+CORRELATION_AT, MIN_EVIDENCE_AT, SWITCH_AT = 25, 26, 27
+CFG_F = 28
 # cfg_i: the plane's axes, the frame check, the outputs, the pose, the tracker's outlier run
 AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, POSE_MODE, RUN_AT = 0, 1, 2, 3, 4, 5, 6, 7
 CFG_I = 8
@@ -255,15 +256,19 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     """
     stamp = out_i[SEC] + out_i[NANOSEC] * 1e-9
     last = state_f[LAST_STAMP]   # Tracker.advance
+    weight = 1.0
     if last != last:
         state_f[CHANGED_AT] = stamp
         dt = 0.0
     else:
         dt = min(max(stamp - last, 0.0), cfg_f[MAX_STEP_AT])
+        if cfg_f[CORRELATION_AT] > 0.0:   # tracking.evidence_weight
+            weight = min(1.0, max(dt, cfg_f[MIN_EVIDENCE_AT]) / cfg_f[CORRELATION_AT])
     state_f[LAST_STAMP] = stamp
-    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt,
+    estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, weight,
                                                 cfg_f[OUTLIER_AT], cfg_f[UNDERFLOW_AT], cfg_f[TIE_AT],
-                                                state_i[OUTSIDE_AT], cfg_i[RUN_AT])
+                                                state_i[OUTSIDE_AT], cfg_i[RUN_AT], state_i[ESTIMATE_AT],
+                                                cfg_f[SWITCH_AT])
     for j in range(belief.shape[0]):   # Tracker.settle
         belief[j] = posterior[j]
     state_i[OUTSIDE_AT] = outside

@@ -71,6 +71,7 @@ def fusion_settings(values: Mapping[str, Any]) -> FusionSettings:
         tracking = TrackingSettings(float(values.get('tracking.mean_dwell', default.mean_dwell)),
                                     float(values.get('tracking.force_scale', default.force_scale)),
                                     float(values.get('tracking.outlier_rate', default.outlier_rate)),
+                                    float(values.get('tracking.correlation_time', default.correlation_time)),
                                     (eps[0], eps[1], eps[2]), (float(pose[0]), float(pose[1]), float(pose[2])))
     return FusionSettings(PoseBounds(float(values.get('pose_uncertainty.position', 0.001)),
                                      float(values.get('pose_uncertainty.orientation', 0.01))),

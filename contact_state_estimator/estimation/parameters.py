@@ -137,6 +137,9 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('tracking.force_scale', 5.0, 'Scale of a loaded contact\'s force magnitude (exponential): '
                   'a situation with a contact that the sample does not need explains it about '
                   'hidden force / force_scale times less well (docs/tracking.md)', 'N', 0.0, 1e6, True),
+    ParameterSpec('tracking.correlation_time', 0.002, 'Time over which consecutive samples are not independent '
+                  'evidence (forces change on the robot\'s time scale): a sample dt after the last counts as '
+                  'min(1, dt / correlation_time) of one; 0: every sample counts fully', 's', 0.0, 1.0),
     ParameterSpec('tracking.outlier_rate', 0.01, 'Share of samples that say nothing about the situation '
                   '(outliers): a situation the sample rules out keeps this likelihood, against at most 1',
                   '', 0.0, 0.5, True),

@@ -22,7 +22,7 @@ import numpy as np
 from ..geometry.cones import BoolArray
 from .estimator import OK, Estimator, Sample
 from .fusion import Fusion
-from .tracking import OUTLIER_RUN, TIE, UNDERFLOW
+from .tracking import OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
 
 #: What :meth:`.Fusion.update_one` returns: (fused, configuration used, note, estimate, time in estimate).
 Tracked = tuple[BoolArray, bool, str, int, float]
@@ -64,13 +64,13 @@ class SampleStep:
         tracker = fusion.tracker_to_step()
         assert tracker is not None
         belief = tracker.belief
-        dt = tracker.advance(stamp)
+        dt, weight = tracker.advance(stamp)
         move, explain, proper, rate, prior = tracker.model
         used = flags is not None
         compatible, fused, estimate, posterior, outside = self._loop(
             *self._arrays, x, y, z, uninformative, flags if used else self._no_pose, used,
-            belief, move, explain, proper, rate, prior, dt, tracker.settings.outlier_rate, UNDERFLOW, TIE,
-            tracker.outside, OUTLIER_RUN)
+            belief, move, explain, proper, rate, prior, dt, weight, tracker.settings.outlier_rate, UNDERFLOW, TIE,
+            tracker.outside, OUTLIER_RUN, tracker.estimate, SWITCH)
         estimate = tracker.settle(int(estimate), posterior, int(outside), stamp)
         return (estimator.finish(wrench, compatible, uninformative),
                 (fused, used, note, estimate, tracker.time_in_estimate(stamp)))

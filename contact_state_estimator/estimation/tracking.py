@@ -18,6 +18,12 @@ of the model, one step per sample.  docs/tracking.md derives each part.
   ``(1 - outlier_rate) * factor + outlier_rate``, and a situation that is
   not fused gets ``outlier_rate``.  An uninformative sample (free is
   fused) favours free by about ``1 / rho`` per contact.
+- **Evidence per sample.**  Forces change on the robot's time scale, not
+  the sensor's: at kHz rates, consecutive samples are not independent
+  evidence.  A sample ``dt`` after the last counts as the share
+  ``min(1, dt / correlation_time)`` of an independent one (its likelihood
+  raised to that power), so the evidence per second is the same at any
+  rate above ``1 / correlation_time``.
 - **Transitions.**  A situation lasts on between samples ``dt`` apart with
   probability ``exp(-dt / dwell)`` (its ``dwell`` from the task file, else
   ``mean_dwell``).  When it ends, the parts go to a situation that breaks
@@ -26,11 +32,14 @@ of the model, one step per sample.  docs/tracking.md derives each part.
   times that weight.  A task file's ``transitions:`` map gives the only
   successors of the situations it lists.
 - **Estimate.**  The most probable situation (a tie within rounding,
-  :data:`TIE`, goes to the situation listed first), unless that has been
-  outside the samples' fused sets for more than :data:`OUTLIER_RUN` samples
-  in a row: then the most probable fused situation, or :data:`NONE` when
-  nothing is compatible.  So the estimate is in the sample's fused set
-  except during a run of at most ``OUTLIER_RUN`` samples.
+  :data:`TIE`, goes to the situation listed first); a new one replaces the
+  current estimate only when it is :data:`SWITCH` times as probable, while
+  the current one is in the fused set (a change of estimate has a cost).
+  If the estimate has been outside the samples' fused sets for more than
+  :data:`OUTLIER_RUN` samples in a row, it is the most probable fused
+  situation, or :data:`NONE` when nothing is compatible.  So the estimate
+  is in the sample's fused set except during a run of at most
+  ``OUTLIER_RUN`` samples.
 
 Every likelihood is at least ``outlier_rate`` and at most 1, and the belief
 is normalised at every step: nothing underflows, whatever the parameters.
@@ -64,6 +73,10 @@ OUTLIER_RUN = 3
 SIDEWAYS = 0.1
 #: The estimate once nothing has been compatible for more than OUTLIER_RUN samples in a row.
 NONE = -1
+#: How many times as probable a situation must be to replace the current estimate (while that is fused).
+SWITCH = 10.0
+#: The shortest time a sample's evidence counts for (s): samples with the same stamp still count this much.
+MIN_EVIDENCE_STEP = 1e-4
 #: The resolution box the node's defaults give (N, N, N*m): the TrackingSettings default.
 DEFAULT_EPS = (0.0625, 0.0625, 0.001)
 
@@ -75,6 +88,7 @@ class TrackingSettings:
     mean_dwell: float = 0.2        #: s, expected time in one situation (a task file's ``dwell`` overrides it)
     force_scale: float = 5.0       #: N, the scale of a loaded contact's force magnitude
     outlier_rate: float = 0.01     #: the share of samples that say nothing about the situation
+    correlation_time: float = 0.002   #: s, samples closer than this are not independent evidence
     eps: tuple[float, float, float] = DEFAULT_EPS   #: the resolution box's half-widths, sensor axes
     sensor_pose: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))   #: (x, y, yaw) in the task frame
 
@@ -176,15 +190,24 @@ def end_rates(task: Task, mean_dwell: float) -> FloatArray:
     return np.array([1.0 / task.dwell.get(s.name, mean_dwell) for s in task.situations])
 
 
+def evidence_weight(dt: float, first: bool, correlation_time: float) -> float:
+    """The share of an independent sample that a sample ``dt`` after the last counts for (1 for the first)."""
+    if first or correlation_time <= 0.0:
+        return 1.0
+    return min(1.0, max(dt, MIN_EVIDENCE_STEP) / correlation_time)
+
+
 def posterior_after(belief: FloatArray, move: FloatArray, explain: FloatArray, proper: BoolArray,
-                    rate: FloatArray, prior: FloatArray, fused: BoolArray, dt: float, outlier: float) -> FloatArray:
+                    rate: FloatArray, prior: FloatArray, fused: BoolArray, dt: float, weight: float,
+                    outlier: float) -> FloatArray:
     """The posterior one sample on: the numpy twin of :func:`..compiled.inner_loops.tracker_step`'s."""
     stay = np.exp(-dt * rate)
     predicted = stay * belief + ((1.0 - stay) * belief) @ move
     minimal = fused & ~(proper & fused[None, :]).any(axis=1)
     best = (explain * minimal[None, :]).max(axis=1) if minimal.any() else np.zeros(len(belief))
     likelihood = (1.0 - outlier) * np.where(fused, best, 0.0) + outlier
-    likelihood /= likelihood.max()   # (the posterior does not change; the largest factor is 1, so none underflows)
+    # scaled so that the largest is 1 (the posterior is the same, and nothing underflows), then weighted
+    likelihood = (likelihood / likelihood.max()) ** weight
     posterior = likelihood * predicted
     total = float(posterior.sum())
     if not total > UNDERFLOW:
@@ -193,9 +216,11 @@ def posterior_after(belief: FloatArray, move: FloatArray, explain: FloatArray, p
     return np.asarray(posterior / total)
 
 
-def choose(posterior: FloatArray, fused: BoolArray, outside: int) -> tuple[int, int]:
+def choose(posterior: FloatArray, fused: BoolArray, outside: int, current: int) -> tuple[int, int]:
     """(the estimate, the samples in a row it has been outside the fused sets, this one included)."""
     best = most_probable(posterior)
+    if 0 <= current != best and fused[current] and posterior[best] < SWITCH * posterior[current]:
+        best = current   # not probable enough to replace the current estimate
     if fused[best]:
         return best, 0
     outside += 1
@@ -234,26 +259,31 @@ class Tracker:
     def step(self, fused: BoolArray | Sequence[bool], stamp: float) -> int:
         """One sample: its fused compatible flags ``(S,)`` and its stamp (s). Returns the estimate (or NONE)."""
         flags = np.ascontiguousarray(fused, dtype=np.bool_)
-        dt = self.advance(stamp)
+        dt, weight = self.advance(stamp)
         if self.loops is not None:   # the same arithmetic in one compiled call
             estimate, posterior, outside = self.loops.tracker_step(
-                self.belief, self._move, self._explain, self._proper, self._rate, self.prior, flags, dt,
-                self.settings.outlier_rate, UNDERFLOW, TIE, self.outside, OUTLIER_RUN)
+                self.belief, self._move, self._explain, self._proper, self._rate, self.prior, flags, dt, weight,
+                self.settings.outlier_rate, UNDERFLOW, TIE, self.outside, OUTLIER_RUN, self.estimate, SWITCH)
             return self.settle(int(estimate), posterior, int(outside), stamp)
         posterior = posterior_after(self.belief, self._move, self._explain, self._proper, self._rate, self.prior,
-                                    flags, dt, self.settings.outlier_rate)
-        estimate, outside = choose(posterior, flags, self.outside)
+                                    flags, dt, weight, self.settings.outlier_rate)
+        estimate, outside = choose(posterior, flags, self.outside, self.estimate)
         return self.settle(estimate, posterior, outside, stamp)
 
-    def advance(self, stamp: float) -> float:
-        """Start the step to ``stamp``: its dt (0 for the first, at most :data:`MAX_STEP`); the stamp kept."""
-        if self.last_stamp is None:
+    def advance(self, stamp: float) -> tuple[float, float]:
+        """Start the step to ``stamp``: (dt, the sample's evidence weight); the stamp kept.
+
+        dt is 0 for the first sample and at most :data:`MAX_STEP`; the weight
+        is :func:`evidence_weight`'s.
+        """
+        first = self.last_stamp is None
+        if first:
             self.changed_at = stamp
             dt = 0.0
         else:
-            dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)
+            dt = min(max(stamp - self.last_stamp, 0.0), MAX_STEP)   # type: ignore[operator]
         self.last_stamp = stamp
-        return dt
+        return dt, evidence_weight(dt, first, self.settings.correlation_time)
 
     def settle(self, estimate: int, posterior: FloatArray, outside: int, stamp: float) -> int:
         """End the step begun by :meth:`advance`; return the estimate."""

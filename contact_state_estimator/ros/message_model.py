@@ -23,7 +23,7 @@ from ..estimation.estimator import Estimator
 from ..estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import ON_CHANGE
-from ..estimation.tracking import MAX_STEP, OUTLIER_RUN, TIE, UNDERFLOW
+from ..estimation.tracking import MAX_STEP, MIN_EVIDENCE_STEP, OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
 from ..io.cdr import EstimateEncoder, _string
 
 #: Bytes of each output buffer: a message that would not fit is left to the Python path.
@@ -61,6 +61,8 @@ class MessageModel:
         tracker = fusion.tracker
         if tracker is not None:
             cfg_f[mp.OUTLIER_AT] = tracker.settings.outlier_rate
+            cfg_f[mp.CORRELATION_AT] = tracker.settings.correlation_time
+        cfg_f[mp.MIN_EVIDENCE_AT], cfg_f[mp.SWITCH_AT] = MIN_EVIDENCE_STEP, SWITCH
         cfg_f[mp.UNDERFLOW_AT], cfg_f[mp.TIE_AT], cfg_f[mp.MAX_STEP_AT] = UNDERFLOW, TIE, MAX_STEP
         cfg_f[mp.POSE_TIMEOUT] = fusion.settings.pose_timeout
         cfg_i = np.zeros(mp.CFG_I, dtype=np.int64)

@@ -156,11 +156,13 @@ def test_the_sample_step_is_the_flags_the_pose_and_the_step():
         outside = k % 5
         flags = np.ones(n, dtype=bool) if everything else source.separating_axis_flags(*arrays, x, y, z)
         fused = flags & pose if use_pose else flags.copy()
-        estimate, posterior, run = source.tracker_step(belief, move, explain, proper, rate, prior, fused, dt, 0.01,
-                                                       1e-300, 1e-9, outside, 3)
+        weight = (1.0, 0.5, 0.05)[k % 3]
+        current = (k % 7) - 1
+        estimate, posterior, run = source.tracker_step(belief, move, explain, proper, rate, prior, fused, dt, weight,
+                                                       0.01, 1e-300, 1e-9, outside, 3, current, 10.0)
         for way in ways:
             got = way(*arrays, x, y, z, everything, pose, use_pose, belief, move, explain, proper, rate, prior, dt,
-                      0.01, 1e-300, 1e-9, outside, 3)
+                      weight, 0.01, 1e-300, 1e-9, outside, 3, current, 10.0)
             assert got[0].tolist() == flags.tolist() and got[1].tolist() == fused.tolist()
             assert int(got[2]) == estimate and int(got[4]) == run
             np.testing.assert_allclose(got[3], posterior, rtol=1e-13, atol=0.0)

@@ -80,12 +80,20 @@ def step_probability(task: Task, settings: TrackingSettings, i: int, j: int, dt:
     return (1 - stay) * weight[j] / sum(weight)
 
 
+def evidence(settings: TrackingSettings, dt: float | None) -> float:
+    """The documented share of an independent sample: 1 for the first, min(1, max(dt, 0.1 ms) / correlation)."""
+    if dt is None or settings.correlation_time == 0:
+        return 1.0
+    return min(1.0, max(dt, 1e-4) / settings.correlation_time)
+
+
 def path_weight(task: Task, settings: TrackingSettings, path: tuple[int, ...], like: np.ndarray,
                 stamps: np.ndarray) -> float:
     """The joint probability of one state path and the observations."""
     weight = like[0, path[0]] / len(task.situations)
     for k in range(1, len(path)):
-        weight *= step_probability(task, settings, path[k - 1], path[k], stamps[k] - stamps[k - 1]) * like[k, path[k]]
+        dt = stamps[k] - stamps[k - 1]
+        weight *= step_probability(task, settings, path[k - 1], path[k], dt) * like[k, path[k]] ** evidence(settings, dt)
     return weight
 
 
@@ -98,10 +106,12 @@ def test_the_filter_equals_the_sum_over_every_path(seed, compiled):
         task.dwell = {task.situation_names[1]: float(rng.uniform(0.002, 0.02))}
     settings = TrackingSettings(mean_dwell=rng.uniform(0.002, 0.05), force_scale=rng.uniform(0.05, 20.0),
                                 outlier_rate=rng.uniform(0.001, 0.3), eps=tuple(rng.uniform(0.01, 0.5, 3)),
+                                correlation_time=(0.0, 0.002, 0.01)[seed % 3],
                                 sensor_pose=(0.0, 0.0, 0.0) if seed < 3 else tuple(rng.uniform(-0.5, 0.5, 3)))
     steps = 5
     flags = rng.uniform(size=(steps, len(task.situations))) < 0.5
     stamps = np.cumsum(rng.uniform(0.0005, 0.004, steps))
+    stamps[2] = stamps[1]   # a repeated stamp: it counts as MIN_EVIDENCE_STEP
     tracker = Tracker(task, settings)
     if not compiled:
         tracker.loops = None
@@ -165,7 +175,7 @@ def test_a_contact_that_breaks_is_followed_at_once():
     broken = flags_of(task, supersets_of(task, 'bottom_on_floor'))   # the wall contacts carry no force
     for k in range(300, 320):
         tracker.step(broken, k * 1e-3)
-        if k >= 303:
+        if k >= 310:   # within 10 ms at 1 kHz
             assert tracker.estimate_name == 'bottom_on_floor', k
     lifted = flags_of(task, names)   # everything breaks: free is minimal
     for k in range(320, 330):
@@ -200,7 +210,7 @@ def test_with_force_alone_a_decisive_sample_is_followed(truth):
     decisive = flags_of(task, supersets_of(task, truth))
     for k in range(100, 200):
         tracker.step(decisive, k * 1e-3)
-        if k >= 103:
+        if k >= 110:   # within 10 ms at 1 kHz
             assert tracker.estimate_name == truth, k
 
 
@@ -398,7 +408,8 @@ def _ends(name: str) -> list[tuple[str, float]]:
 
 @pytest.mark.parametrize('task_file', TASKS, ids=lambda p: p.stem)
 @pytest.mark.parametrize(('name', 'end'), [(n, e) for n in ('tracking.mean_dwell', 'tracking.force_scale',
-                                                             'tracking.outlier_rate') for e in ('low', 'high')])
+                                                             'tracking.outlier_rate', 'tracking.correlation_time')
+                                           for e in ('low', 'high')])
 def test_every_tracking_parameter_at_both_ends_of_its_range_tracks(task_file, name, end):
     """Finite, normalised beliefs; a decisive situation is still reached (the model has no power that underflows)."""
     task = load_task(task_file)
