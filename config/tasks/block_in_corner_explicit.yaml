@@ -8,7 +8,7 @@ basic_contacts:
     - [-0.04, -0.03]
     normal: 1.560797576796459
     friction: 0.25
-    normal_uncertainty: 0.010001251001562524
+    normal_uncertainty: 0.010001251001562532
   v2_floor:
     region:
     - [0.04, -0.03]
@@ -18,13 +18,13 @@ basic_contacts:
   v1_wall:
     region:
     - [-0.04, -0.03]
-    normal: 0.009994444519887886
+    normal: 0.009994444519888094
     friction: 0.25
-    normal_uncertainty: 0.010005556480112114
+    normal_uncertainty: 0.010005556480111906
   t_left:
     region:
     - [-0.04, -0.009995697325138699]
-    - [-0.04, -0.012000644459740244]
+    - [-0.04, -0.0120006444597403]
     normal: 0.0
     friction: 0.25
     normal_uncertainty: 0.0
@@ -63,22 +63,22 @@ situation_contacts:
     v1_floor:
       region:
       - [-0.04, -0.03]
-      normal: 1.570792576771459
+      normal: 1.5707925767714592
       friction: 0.25
-      normal_uncertainty: 6.251026562614581e-06
+      normal_uncertainty: 6.251026562441092e-06
     v1_wall:
       region:
       - [-0.04, -0.03]
-      normal: -3.7500234376007737e-06
+      normal: -3.7500234374272835e-06
       friction: 0.25
-      normal_uncertainty: 6.251026562614581e-06
+      normal_uncertainty: 6.251026562441092e-06
   leaning_on_step:
     v1_floor:
       region:
       - [-0.04, -0.03]
       normal: 1.5607975767956779
       friction: 0.25
-      normal_uncertainty: 0.010001251000781248
+      normal_uncertainty: 0.010001251000781239
     t_left:
       region:
       - [-0.04, -0.00999589933322486]
@@ -117,13 +117,13 @@ situation_contacts:
     v2_floor:
       region:
       - [0.04, -0.03]
-      normal: 1.5708000770183528
+      normal: 1.5708000770183526
       friction: 0.25
-      normal_uncertainty: 6.251226581340273e-06
+      normal_uncertainty: 6.251226580993291e-06
     t_left:
       region:
       - [-0.04, -0.009999699999687493]
-      - [-0.04, -0.010000900035002945]
+      - [-0.04, -0.010000900035002883]
       normal: 0.0
       friction: 0.25
       normal_uncertainty: 0.0

@@ -35,6 +35,7 @@ class Loops:
     tracker_step: Callable[..., Any]
     sample_step: Callable[..., Any]
     version: str   #: numba's
+    convex_overlap: Callable[..., Any] | None = None   #: the configuration test's overlap of convex parts
 
 
 _lock = threading.Lock()
@@ -59,6 +60,13 @@ def _signatures(numba: Any) -> tuple[Any, Any, Any]:
         f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, f8, f8, f8, types.boolean, b1_1d, types.boolean,
         f8_1d, f8_2d, f8_2d, b1_2d, f8_1d, f8_1d, f8, f8, f8, f8, f8, i8, i8, i8, f8)
     return flags, step, one
+
+
+def _overlap_signature(numba: Any) -> Any:
+    types = numba.types
+    f8_1d = types.Array(types.float64, 1, 'C')
+    return types.Tuple((f8_1d, f8_1d))(types.Array(types.float64, 2, 'C', readonly=True),
+                                       types.Array(types.float64, 3, 'C', readonly=True))
 
 
 def _calling(function: Any, **compiled: Any) -> Any:
@@ -88,7 +96,8 @@ def _load() -> tuple[Loops | None, str]:
         flags_loop = _compile(numba, _source.separating_axis_flags, flags)
         step_loop = _compile(numba, _source.tracker_step, step)
         both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
-        loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__))
+        loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
+                       _compile(numba, _source.convex_overlap, _overlap_signature(numba)))
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
     return loaded, f'compiled (numba {loaded.version})'

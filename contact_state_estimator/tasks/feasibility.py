@@ -48,6 +48,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from .. import compiled
 from ..geometry.cones import FloatArray
 
 #: Positions within this distance count as touching (m); overlaps deeper than this are refused.
@@ -110,6 +111,13 @@ class Scene:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, '_moving_poly', Polygon(self.moving))
+        # Convex parts (the usual case) are clipped by the compiled loop, where it is there: 10-50x shapely's
+        # vectorised intersection on a few hundred poses.  The moving polygon, counter-clockwise, is the clip.
+        moving = np.asarray(self.moving, dtype=np.float64)
+        ccw = moving if _signed_area(moving) > 0 else moving[::-1]
+        object.__setattr__(self, '_clip', np.ascontiguousarray(ccw) if _convex(moving) else None)
+        object.__setattr__(self, '_convex', {name: _convex(np.asarray(p, dtype=np.float64))
+                                             for name, p in self.static.items()})
 
 
     def without_overlap(self) -> Scene:
@@ -132,13 +140,31 @@ class Scene:
         if not len(thetas) or not self.check_overlap:
             return out
         rot = _rotations(thetas)
+        loops = compiled.loops()
+        clip = self._clip   # type: ignore[attr-defined]
         for part in [only] if only is not None else self.parts_of(group):
             pts = np.asarray(self.static[part])
             moved = c + np.einsum('nij,mj->nmi', rot, pts - c) + deltas[:, None, :]
-            common = shapely.intersection(self._moving_poly, shapely.polygons(moved))
-            area, perimeter = shapely.area(common), shapely.length(common)
+            if loops is not None and loops.convex_overlap is not None and clip is not None \
+                    and self._convex[part]:   # type: ignore[attr-defined]
+                area, perimeter = loops.convex_overlap(clip, np.ascontiguousarray(moved, dtype=np.float64))
+            else:
+                common = shapely.intersection(self._moving_poly, shapely.polygons(moved))
+                area, perimeter = shapely.area(common), shapely.length(common)
             out |= 2 * area > TOL * np.maximum(perimeter, 1e-300)
         return out
+
+
+def _signed_area(points: FloatArray) -> float:
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def _convex(points: FloatArray) -> bool:
+    """Whether a simple polygon is convex (every turn the same way; straight runs allowed)."""
+    d = np.roll(points, -1, axis=0) - points
+    turns = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
+    return bool(np.all(turns >= -1e-15) or np.all(turns <= 1e-15))
 
 
 def _rotations(thetas: FloatArray) -> FloatArray:
@@ -399,24 +425,31 @@ def _roots(contacts: Sequence[ContactGeometry], unc: Uncertainty, grid: FloatArr
     first = active[0]
     r = residual[:, first]
     candidates: list[float] = [float(t) for t, v in zip(grid, r) if abs(v) <= TOL]
-    for k in np.flatnonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0):
-        lo, hi = float(grid[k]), float(grid[k + 1])
-        f_lo = r[k]
+    brackets = np.flatnonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)
+    if len(brackets):   # every bracket at once, by regula falsi (Illinois): one evaluation per step for all
+        lo, hi = grid[brackets].astype(np.float64), grid[brackets + 1].astype(np.float64)
+        f_lo, f_hi = r[brackets].astype(np.float64), r[brackets + 1].astype(np.float64)
+        side = np.zeros(len(lo), dtype=np.int64)   # which end was kept last: -1 lo, 1 hi
         for _ in range(BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            value = _residual_at(contacts, unc, mid, pair, first)
-            if np.sign(value) == np.sign(f_lo):
-                lo, f_lo = mid, value
-            else:
-                hi = mid
-        candidates.append(0.5 * (lo + hi))
-    keep = []
-    for theta in candidates:
-        lines = _Lines(contacts, unc, np.array([theta]))
-        _, res = _residuals(lines, pair)
-        if all(abs(float(res[0, m])) <= TOL for m in active):
-            keep.append(theta)
-    return np.array(sorted(set(keep)))
+            with np.errstate(invalid='ignore', divide='ignore'):
+                x = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            x = np.where(np.isfinite(x) & (x > lo) & (x < hi), x, 0.5 * (lo + hi))
+            value = _residuals(_Lines(contacts, unc, x), pair)[1][:, first]
+            left = np.sign(value) == np.sign(f_lo)   # the root is in [x, hi]
+            f_hi = np.where(left & (side == 1), 0.5 * f_hi, f_hi)    # Illinois: halve the end kept twice
+            f_lo = np.where(~left & (side == -1), 0.5 * f_lo, f_lo)
+            lo, f_lo = np.where(left, x, lo), np.where(left, value, f_lo)
+            hi, f_hi = np.where(left, hi, x), np.where(left, f_hi, value)
+            side = np.where(left, 1, -1)
+            if np.all((value == 0.0) | (hi - lo <= 4e-16 * np.maximum(np.abs(hi), 1e-300))):
+                break   # (to the last bits, as the bisection it replaced)
+        candidates += np.where(np.abs(f_lo) <= np.abs(f_hi), lo, hi).tolist()
+    if not candidates:
+        return np.zeros(0)
+    thetas = np.array(candidates)
+    _, res = _residuals(_Lines(contacts, unc, thetas), pair)
+    keep = np.all(np.abs(res[:, active]) <= TOL, axis=1)
+    return np.array(sorted(set(thetas[keep].tolist())))
 
 
 def _residual_at(contacts: Sequence[ContactGeometry], unc: Uncertainty, theta: float,

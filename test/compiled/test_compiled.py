@@ -167,3 +167,33 @@ def test_the_sample_step_is_the_flags_the_pose_and_the_step():
             assert int(got[2]) == estimate and int(got[4]) == run
             np.testing.assert_allclose(got[3], posterior, rtol=1e-13, atol=0.0)
         belief = posterior
+
+
+def _convex_polygon(rng, centre, radius, n):
+    angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+    return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+@pytest.mark.parametrize('compiled_too', [False, True])
+def test_convex_overlap_is_shapelys_intersection(compiled_too):
+    """Area and perimeter of the clipped convex polygons, against shapely: overlapping, nested, disjoint,
+    touching along an edge and at a vertex, either orientation of the subject."""
+    from shapely.geometry import Polygon
+    rng = np.random.default_rng(21)
+    loops = compiled.loops()
+    if compiled_too and (loops is None or loops.convex_overlap is None):
+        pytest.skip('numba is not installed')
+    overlap = loops.convex_overlap if compiled_too else source.convex_overlap
+    for k in range(300):
+        clip = _convex_polygon(rng, rng.uniform(-1, 1, 2), rng.uniform(0.2, 1.0), int(rng.integers(3, 8)))
+        m = int(rng.integers(3, 8))
+        subject = _convex_polygon(rng, rng.uniform(-1.5, 1.5, 2), rng.uniform(0.05, 1.5), m)
+        if k % 5 == 0:   # an edge of the clip shared exactly
+            subject = np.vstack([clip[1], clip[0], clip[0] + (clip[0] - clip[1])[::-1] * [1, -1]])
+        if k % 2:
+            subject = subject[::-1]
+        area, length = overlap(np.ascontiguousarray(clip), np.ascontiguousarray(subject[None]))
+        common = Polygon(clip).intersection(Polygon(subject))
+        assert area[0] == pytest.approx(common.area, abs=1e-12)
+        if common.area > 1e-9:
+            assert length[0] == pytest.approx(common.length, rel=1e-9)
