@@ -868,13 +868,13 @@ def _compiled_path_once(model: Any, data: bytes) -> float:
     twin.load(True, True)
     n = len(data)
     twin.data[:n] = np.frombuffer(data, dtype=np.uint8)
-    (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose, task,
-     names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate, out_i, belief,
-     move, explain, proper, rate, prior, state_f, state_i, *_) = twin.arguments()
+    (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose, pose_f,
+     pose_i, task, names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate,
+     out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = twin.arguments()
     t = time.perf_counter()
     code = functions.classify_message(twin.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes,
-                                      target_start, target_pieces, subsets_t, pose, task, names, starts, scratch,
-                                      scratch_bytes, compatible, fused, result, out_i)
+                                      target_start, target_pieces, subsets_t, pose, pose_f, pose_i, task, names,
+                                      starts, scratch, scratch_bytes, compatible, fused, result, out_i)
     if code == message_path.HANDLED and twin.tracking:
         functions.track_message(twin.data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior, state_f,
                                 state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes, estimate, out_i)

@@ -8,9 +8,14 @@ the node's Python path does with :func:`..io.cdr.decode_wrench`,
 :meth:`.Fusion.update_one` and :meth:`.EstimateEncoder.encode_prefix`
 (``test/compiled/test_message_path.py`` compares them), for the usual
 message, an empty set included.  Anything else (another encapsulation, a
-frame_id that is not plain ASCII or not the configured one, a value that is
-not finite, a pose too far from the sample) is left to the Python path: the
-function says so before it changes any state.
+frame_id that is not valid UTF-8 or not the configured one, a value that is
+not finite) is left to the Python path: the function says so before it
+changes any state.  A stale, missing or unsolved pose is handled here (the
+sample is then not filtered by configuration, and its note says why).
+
+The latest pose is read from two slots that the pose thread fills in turn
+(:meth:`..ros.message_model.MessageModel.write_pose`): ``pose_i[ACTIVE]``
+counts the writes, and its parity names the slot last written whole.
 
 The functions run as plain Python too (slowly).  :mod:`..ros.compiled_input`
 compiles them into its loop, which calls rcl itself.  The arrays they take
@@ -31,15 +36,20 @@ HANDLED, FALLBACK = 0, 1   #: what :func:`classify_message` returns
 MAX_STRING = 1 << 16       #: longest frame_id read here (as :data:`..io.cdr.MAX_STRING`)
 
 # cfg_f: the sample's arithmetic (Estimator.in_plane), the tracker's constants
-SIGN, BIAS, TO_TASK, EPS, OUTLIER_AT, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_STAMP, POSE_TIMEOUT = (
-    0, 1, 7, 16, 19, 20, 21, 22, 23, 24)
-CORRELATION_AT, MIN_EVIDENCE_AT, SWITCH_AT = 25, 26, 27
-CFG_F = 28
-# cfg_i: the plane's axes, the frame check, the outputs, the pose, the tracker's outlier run
-AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, POSE_MODE, RUN_AT = 0, 1, 2, 3, 4, 5, 6, 7
-CFG_I = 8
-NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3   #: cfg_i[POSE_MODE]
-NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE = 0, 1, 2   #: the note's chunk in ``notes``
+SIGN, BIAS, TO_TASK, EPS, OUTLIER_AT, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_TIMEOUT = (
+    0, 1, 7, 16, 19, 20, 21, 22, 23)
+CORRELATION_AT, MIN_EVIDENCE_AT, SWITCH_AT = 24, 25, 26
+CFG_F = 27
+# cfg_i: the plane's axes, the frame check, the outputs, the tracker's outlier run
+AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, RUN_AT = 0, 1, 2, 3, 4, 5, 6
+CFG_I = 7
+#: A pose slot's mode (pose_i[slot])
+NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3
+ACTIVE = 2   #: pose_i[ACTIVE]: the writes so far (its parity: the slot to read)
+POSE_I = 3
+#: The pose's note (out_i[NOTE]): why configuration was not used; the chunk of ``notes`` is NOTE * 3 plus the
+#: estimate's note (0 in the fused set, 1 held, 2 none: ..estimation.fusion.ESTIMATE_NOTES)
+NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE, NOTE_STALE, NOTE_UNSOLVED = 0, 1, 2, 3, 4
 # out_i: what classify_message found, for track_message and the loop
 SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH, EMPTY = range(9)
 OUT_I = 9
@@ -111,6 +121,45 @@ def _f64(data: np.ndarray, pos: int, scratch: np.ndarray, scratch_bytes: np.ndar
     return float(scratch[0])
 
 
+def _valid_utf8(data: np.ndarray, start: int, end: int) -> bool:
+    """Whether ``data[start:end]`` is well-formed UTF-8, as Python's strict decoder says.
+
+    No overlong forms, no surrogates (U+D800-DFFF), nothing above U+10FFFF.
+    """
+    k = start
+    while k < end:
+        c = int(data[k])
+        if c < 0x80:
+            k += 1
+            continue
+        if 0xC2 <= c <= 0xDF:
+            n, low, high = 1, 0x80, 0xBF
+        elif c == 0xE0:
+            n, low, high = 2, 0xA0, 0xBF
+        elif 0xE1 <= c <= 0xEC or 0xEE <= c <= 0xEF:
+            n, low, high = 2, 0x80, 0xBF
+        elif c == 0xED:
+            n, low, high = 2, 0x80, 0x9F
+        elif c == 0xF0:
+            n, low, high = 3, 0x90, 0xBF
+        elif 0xF1 <= c <= 0xF3:
+            n, low, high = 3, 0x80, 0xBF
+        elif c == 0xF4:
+            n, low, high = 3, 0x80, 0x8F
+        else:
+            return False
+        if k + n >= end:
+            return False
+        second = int(data[k + 1])
+        if not low <= second <= high:
+            return False
+        for j in range(k + 2, k + 1 + n):
+            if not 0x80 <= int(data[j]) <= 0xBF:
+                return False
+        k += 1 + n
+    return True
+
+
 def _head(out: np.ndarray, data: np.ndarray, frame_end: int) -> int:
     """The encapsulation, the input's stamp and frame_id (copied: both are little-endian CDR), 4-aligned."""
     out[0] = 0
@@ -125,8 +174,8 @@ def _head(out: np.ndarray, data: np.ndarray, frame_end: int) -> int:
 def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndarray, frame: np.ndarray,
                      augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.ndarray,
                      target_start: np.ndarray, target_pieces: np.ndarray, subsets_t: np.ndarray,
-                     pose: np.ndarray, task: np.ndarray, names: np.ndarray, starts: np.ndarray,
-                     scratch: np.ndarray, scratch_bytes: np.ndarray,
+                     pose: np.ndarray, pose_f: np.ndarray, pose_i: np.ndarray, task: np.ndarray, names: np.ndarray,
+                     starts: np.ndarray, scratch: np.ndarray, scratch_bytes: np.ndarray,
                      compatible: np.ndarray, fused: np.ndarray, out: np.ndarray, out_i: np.ndarray) -> int:
     """Read, classify and (if ``cfg_i[TO_SITUATIONS]``) encode the message ``data[:n]``; HANDLED or FALLBACK.
 
@@ -141,9 +190,8 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
     start = 4 + ((12 + length + 7) & ~7)
     if length == 0 or length > MAX_STRING or start + 48 > n or data[16 + length - 1] != 0:
         return FALLBACK
-    for k in range(16, 16 + length - 1):
-        if data[k] >= 0x80:   # UTF-8 beyond ASCII: the Python path checks it
-            return FALLBACK
+    if not _valid_utf8(data, 16, 16 + length - 1):   # (the Python path gives the reason)
+        return FALLBACK
     if cfg_i[CHECK_FRAME]:
         if length - 1 != frame.shape[0]:
             return FALLBACK
@@ -155,16 +203,23 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
         sec -= 1 << 32
     nanosec = _u32(data, 8)
     stamp = sec + nanosec * 1e-9
-    mode = cfg_i[POSE_MODE]
+    slot = pose_i[ACTIVE] & 1   # Fusion.pose_flags, on the slot last written whole
+    mode = pose_i[slot]
     used = False
-    note = NOTE_NO_GEOMETRY if mode == NO_GEOMETRY_MODE else NOTE_NO_POSE
-    if mode == POSE_FLAGS_MODE or mode == POSE_NO_FLAGS_MODE:   # Fusion.pose_flags
-        age = stamp - cfg_f[POSE_STAMP]
+    if mode == NO_GEOMETRY_MODE:
+        note = NOTE_NO_GEOMETRY
+    elif mode == NO_POSE_MODE:
+        note = NOTE_NO_POSE
+    else:
+        age = stamp - pose_f[slot]
         timeout = cfg_f[POSE_TIMEOUT]
-        if not (-timeout <= age <= timeout and mode == POSE_FLAGS_MODE):
-            return FALLBACK   # the note gives the age: the Python path writes it
-        used = True
-        note = NOTE_USED
+        if not -timeout <= age <= timeout:
+            note = NOTE_STALE
+        elif mode == POSE_NO_FLAGS_MODE:
+            note = NOTE_UNSOLVED
+        else:
+            used = True
+            note = NOTE_USED
     # Estimator.in_plane
     v0 = _f64(data, start, scratch, scratch_bytes)
     v1 = _f64(data, start + 8, scratch, scratch_bytes)
@@ -202,7 +257,7 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
             empty = False
             break
     for j in range(s):
-        fused[j] = compatible[j] and (pose[j] or not used)
+        fused[j] = compatible[j] and (pose[slot, j] or not used)
     out_i[SEC] = sec
     out_i[NANOSEC] = nanosec
     out_i[FRAME_END] = 16 + length
@@ -298,7 +353,8 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     pos = _put_f64(out, pos, time_in, scratch, scratch_bytes)
     pos = _put_names(out, pos, names, starts, fused)
     out[pos] = out_i[POSE_USED]
-    pos = _put_chunk(out, pos + 1, notes, note_starts, out_i[NOTE])
+    held = 2 if estimate < 0 else (0 if fused[estimate] else 1)   # fusion.estimate_note_index
+    pos = _put_chunk(out, pos + 1, notes, note_starts, out_i[NOTE] * 3 + held)
     out_i[ESTIMATE_LENGTH] = _put_u32(out, _align(out, pos, 4), 1)
 
 
@@ -359,7 +415,8 @@ def hold(source: np.ndarray, length: int, held: np.ndarray) -> int:
 
 
 #: The helpers, in the order they are compiled (each may call those before it).
-_HELPERS = ('_align', '_put_u32', '_put_f64', '_put_chunk', '_put_names', '_u32', '_f64', '_head', '_put_task')
+_HELPERS = ('_align', '_put_u32', '_put_f64', '_put_chunk', '_put_names', '_u32', '_f64', '_valid_utf8', '_head',
+            '_put_task')
 
 
 def compile_with(njit: Callable[[Callable[..., Any]], Any], inner: dict[str, Any]) -> tuple[Any, Any]:

@@ -4,17 +4,18 @@ Per sample:
 
 1. the **force-compatible** flags come from the :class:`.Estimator`;
 2. the **configuration-compatible** flags come from the latest measured pose
-   (:mod:`..tasks.configuration`), if it is not older than ``pose_timeout``
-   at the sample's stamp and the task has part geometry (a geometric task
-   file); otherwise configuration does not filter, and the note says why;
+   (:mod:`..tasks.configuration`), if it is not further than ``pose_timeout``
+   from the sample's stamp, its configuration cell is solved, and the task has
+   part geometry (a geometric task file); otherwise configuration does not
+   filter, and the note says why;
 3. the **fused** flags are their intersection;
-4. the **tracker** (:mod:`.tracking`) turns the fused flags into the most
-   probable situation.
+4. the **tracker** (:mod:`.tracking`) turns the fused flags into the current
+   estimate; the note also says when the estimate is held through a short
+   run of samples that rule it out, or when there is none.
 
 The node and ``contact_state_replay`` share this class.  Poses may be set from
-another thread than the samples' (the node solves a new pose on its executor
-thread while wrenches arrive on their own): the latest solved pose is one
-reference swapped at once, and a reset is a flag the sample thread acts on.
+another thread than the samples' (the node's pose thread): the latest pose is
+one reference swapped at once, and a reset is a flag the sample thread acts on.
 """
 
 from __future__ import annotations
@@ -27,10 +28,33 @@ import numpy as np
 from ..geometry.cones import BoolArray, FloatArray
 from ..tasks.configuration import ConfigurationTest, PlanarPose, PoseBounds
 from ..tasks.task import Task
-from .tracking import Tracker, TrackingSettings
+from .tracking import NONE, Tracker, TrackingSettings
 
 NO_GEOMETRY = 'the task has no part geometry (explicit form): configuration not used'
 NO_POSE = 'no pose received: configuration not used'
+UNSOLVED = "the latest pose's configuration cell is still being solved: configuration not used"
+#: The estimate's part of the note: '' while the estimate is in the sample's fused set.
+HELD = 'the estimate is held through a short run of samples that rule it out'
+NO_ESTIMATE = 'no situation is compatible: no estimate'
+ESTIMATE_NOTES = ('', HELD, NO_ESTIMATE)
+
+
+def stale_note(timeout: float) -> str:
+    """The note of a sample whose latest pose is too far from it."""
+    return f'the latest pose is more than pose_timeout ({timeout:g} s) from the sample: configuration not used'
+
+
+def estimate_note_index(estimate: int, fused: BoolArray) -> int:
+    """The estimate's note (an index in :data:`ESTIMATE_NOTES`): 0 in the fused set, 1 held, 2 none."""
+    if estimate == NONE:
+        return 2
+    return 0 if fused[estimate] else 1
+
+
+def joined(pose_note: str, estimate_index: int) -> str:
+    """The sample's note: why configuration was not used, and what the estimate is, joined by '; '."""
+    second = ESTIMATE_NOTES[estimate_index]
+    return f'{pose_note}; {second}' if pose_note and second else pose_note or second
 
 
 @dataclass(frozen=True)
@@ -48,17 +72,18 @@ class Fused:
 
     fused: BoolArray              #: (N, S)
     configuration_used: np.ndarray   #: (N,) bool
-    note: list[str]               #: (N,) '' where configuration was used
-    estimate: np.ndarray          #: (N,) situation index, -1 without a tracker
+    note: list[str]               #: (N,) '' where configuration was used and the estimate is fused
+    estimate: np.ndarray          #: (N,) situation index, -1 without a tracker (or NONE)
     posterior: FloatArray         #: (N, S) after each sample ((N, 0) without a tracker)
     time_in_estimate: FloatArray  #: (N,) s
 
     @property
     def probability(self) -> FloatArray:
-        """(N,): each estimate's posterior probability (0 without a tracker)."""
+        """(N,): each estimate's posterior probability (0 without a tracker, or for NONE)."""
         if not self.posterior.shape[1]:
             return np.zeros(len(self.estimate))
-        return np.asarray(self.posterior[np.arange(len(self.estimate)), self.estimate])
+        rows = np.arange(len(self.estimate))
+        return np.where(self.estimate >= 0, self.posterior[rows, np.maximum(self.estimate, 0)], 0.0)
 
 
 def fusion_settings(values: Mapping[str, Any]) -> FusionSettings:
@@ -88,13 +113,19 @@ class Fusion:
         self.configuration = (ConfigurationTest(task.geometry, situations, settings.bounds)
                               if task.geometry is not None else None)
         self.tracker = Tracker(task, settings.tracking) if settings.tracking is not None else None
-        self._latest: tuple[BoolArray | None, float] | None = None   #: (flags, stamp) of the latest pose
+        #: (flags or None while the pose's cell is unsolved, stamp) of the latest pose
+        self._latest: tuple[BoolArray | None, float] | None = None
         self._reset = False
         self.poses = 0   #: poses set so far
+        self.stale = stale_note(settings.pose_timeout)
 
     def set_pose(self, pose: PlanarPose, stamp: float) -> None:
-        """A measured pose (header stamp ``stamp``, s): solved (cached per cell), then used by later samples."""
+        """A measured pose (header stamp ``stamp``, s): solved here (cached per cell), then used by later samples."""
         flags = self.configuration.compatible(pose) if self.configuration is not None else None
+        self.set_pose_flags(flags, stamp)
+
+    def set_pose_flags(self, flags: BoolArray | None, stamp: float) -> None:
+        """A measured pose's configuration-compatible flags, already found (None: its cell is not solved yet)."""
         if flags is not None:
             flags = np.ascontiguousarray(flags, dtype=np.bool_)   # (as the compiled sample step takes them)
         self._latest = (flags, stamp)
@@ -109,21 +140,19 @@ class Fusion:
         """Restart the tracker from its prior before the next sample."""
         self._reset = True
 
-    def _configuration(self, stamps: FloatArray) -> tuple[BoolArray | None, np.ndarray, list[str]]:
-        """(flags or None, per-sample used (N,), per-sample note (N,)) for samples at ``stamps``."""
-        n = len(stamps)
+    def pose_flags(self, stamp: float) -> tuple[BoolArray | None, str]:
+        """(the configuration-compatible flags to use for a sample at ``stamp``, or None; why not, '' if used)."""
         latest = self._latest
         if self.configuration is None:
-            return None, np.zeros(n, dtype=bool), [NO_GEOMETRY] * n
+            return None, NO_GEOMETRY
         if latest is None:
-            return None, np.zeros(n, dtype=bool), [NO_POSE] * n
-        flags, stamp = latest
-        age = np.asarray(stamps) - stamp
-        timeout = self.settings.pose_timeout
-        used = np.abs(age) <= timeout if flags is not None else np.zeros(n, dtype=bool)
-        notes = ['' if ok else f'latest pose is {a:.3g} s from the sample (pose_timeout {timeout:g} s): '
-                 'configuration not used' for ok, a in zip(used.tolist(), age.tolist())]
-        return flags, used, notes
+            return None, NO_POSE
+        flags, pose_stamp = latest
+        if not -self.settings.pose_timeout <= stamp - pose_stamp <= self.settings.pose_timeout:
+            return None, self.stale
+        if flags is None:
+            return None, UNSOLVED
+        return flags, ''
 
     def update_one(self, compatible: BoolArray, stamp: float) -> tuple[BoolArray, bool, str, int, float]:
         """One sample, as :meth:`update` on one row, with fewer numpy calls (the node's single-sample path).
@@ -137,21 +166,8 @@ class Fusion:
         if tracker is None:
             return fused, used, note, -1, 0.0
         estimate = tracker.step(fused, stamp)
-        return fused, used, note, estimate, tracker.time_in_estimate(stamp)
-
-    def pose_flags(self, stamp: float) -> tuple[BoolArray | None, str]:
-        """(the configuration-compatible flags to use for a sample at ``stamp``, or None; the note, '' if used)."""
-        latest = self._latest
-        if self.configuration is None:
-            return None, NO_GEOMETRY
-        if latest is None:
-            return None, NO_POSE
-        flags, pose_stamp = latest
-        age = stamp - pose_stamp
-        if -self.settings.pose_timeout <= age <= self.settings.pose_timeout and flags is not None:
-            return flags, ''
-        return None, (f'latest pose is {age:.3g} s from the sample (pose_timeout '
-                      f'{self.settings.pose_timeout:g} s): configuration not used')
+        return (fused, used, joined(note, estimate_note_index(estimate, fused)), estimate,
+                tracker.time_in_estimate(stamp))
 
     def tracker_to_step(self) -> Tracker | None:
         """The tracker, restarted from its prior first if a reset was asked; None without one."""
@@ -164,23 +180,29 @@ class Fusion:
         """The classified samples of a batch, in order: ``compatible`` (N, S) and their stamps (N,)."""
         compatible = np.asarray(compatible, dtype=bool)
         stamps = np.asarray(stamps, dtype=np.float64)
-        flags, used, notes = self._configuration(stamps)
-        fused = compatible & flags[None, :] if flags is not None else compatible.copy()
-        if flags is not None and not used.all():
-            fused[~used] = compatible[~used]
         n = len(stamps)
+        rows = [self.pose_flags(float(t)) for t in stamps]
+        used = np.array([flags is not None for flags, _ in rows], dtype=bool)
+        fused = compatible.copy()
+        for k, (flags, _) in enumerate(rows):
+            if flags is not None:
+                fused[k] &= flags
+        notes = [note for _, note in rows]
         if self.tracker is None:
             return Fused(fused, used, notes, np.full(n, -1), np.zeros((n, 0)), np.zeros(n))
         if self._reset:
             self._reset = False
             self.tracker.reset()
         estimates, posteriors, times = self.tracker.run(fused, stamps)
+        notes = [joined(note, estimate_note_index(int(e), f)) for note, e, f in zip(notes, estimates, fused)]
         return Fused(fused, used, notes, estimates, posteriors, times)
 
     def carry_from(self, other: Fusion) -> None:
-        """Keep ``other``'s pose and tracker state when only parameters change (same task)."""
+        """Keep ``other``'s pose, solved cells and tracker state when only parameters change (same task)."""
         if other.task is not self.task:
             return
-        self._latest = other._latest if self.settings.bounds == other.settings.bounds else None
+        if self.settings.bounds == other.settings.bounds:
+            self._latest = other._latest
+            self.configuration = other.configuration   # (the same cells: shared, solved once)
         if self.tracker is not None and other.tracker is not None:
             self.tracker.carry_from(other.tracker)

@@ -26,9 +26,13 @@ def planar_pose(position: Sequence[float], orientation: Sequence[float], plane: 
     values = [float(v) for v in (*position, *orientation)]
     if len(values) != 7 or not all(math.isfinite(v) for v in values):
         return None
-    qx, qy, qz, qw = values[3:]
+    quaternion = values[3:]
+    scale = max(abs(v) for v in quaternion)   # scaled first: components of 1e200 do not overflow the norm
+    if scale == 0.0:
+        return None
+    qx, qy, qz, qw = (v / scale for v in quaternion)
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if norm < 1e-9:
+    if norm * scale < 1e-9:
         return None
     qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
     rotation = np.array([
@@ -38,26 +42,3 @@ def planar_pose(position: Sequence[float], orientation: Sequence[float], plane: 
     a, b, _ = PLANES[plane]
     yaw = math.atan2(rotation[b, a], rotation[a, a])
     return PlanarPose(values[a], values[b], yaw)
-
-
-class LatestPose:
-    """The latest measured pose, and the rule for using it: not older than ``timeout`` at a sample."""
-
-    def __init__(self, timeout: float) -> None:
-        self.timeout = timeout
-        self.pose: PlanarPose | None = None
-        self.stamp: float | None = None
-
-    def update(self, pose: PlanarPose, stamp: float) -> None:
-        """A new measurement (its header stamp, s)."""
-        self.pose, self.stamp = pose, stamp
-
-    def at(self, stamp: float) -> tuple[PlanarPose | None, str]:
-        """(the pose to use at a sample stamped ``stamp``, or None with the reason)."""
-        if self.pose is None or self.stamp is None:
-            return None, 'no pose received: configuration not used'
-        age = stamp - self.stamp
-        if age > self.timeout or age < -self.timeout:
-            return None, (f'latest pose is {age:.3g} s from the sample (pose_timeout {self.timeout:g} s): '
-                          'configuration not used')
-        return self.pose, ''

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..geometry.cones import BoolArray
 from .estimator import OK, Estimator, Sample
-from .fusion import Fusion
+from .fusion import Fusion, estimate_note_index, joined
 from .tracking import OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
 
 #: What :meth:`.Fusion.update_one` returns: (fused, configuration used, note, estimate, time in estimate).
@@ -73,4 +73,5 @@ class SampleStep:
             tracker.outside, OUTLIER_RUN, tracker.estimate, SWITCH)
         estimate = tracker.settle(int(estimate), posterior, int(outside), stamp)
         return (estimator.finish(wrench, compatible, uninformative),
-                (fused, used, note, estimate, tracker.time_in_estimate(stamp)))
+                (fused, used, joined(note, estimate_note_index(estimate, fused)), estimate,
+                 tracker.time_in_estimate(stamp)))

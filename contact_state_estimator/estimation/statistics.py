@@ -2,9 +2,11 @@
 
 Counts run since start.  Timings are kept twice: since start, and for the
 last report period only, so that one slow moment (a task load, a stall)
-does not dominate the maximum for ever.  The input rate is over the last
-period.  Updates come from the wrench thread and reports from the executor
-thread; a lock keeps each report consistent.
+does not dominate the maximum for ever.  The input rate, the level (WARN
+while the last period had empty results or skipped samples) and which input
+loop served are over the last period; the totals stand beside them.  Updates
+come from the wrench thread and reports from the executor thread; a lock
+keeps each report consistent.
 """
 
 from __future__ import annotations
@@ -79,6 +81,10 @@ class Statistics:
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
     live: np.ndarray = field(default_factory=lambda: np.zeros(LIVE, dtype=np.int64), repr=False, compare=False)
     _live_at_window: int = 0   #: live classified at the start of the period
+    _python_window: int = 0    #: samples the Python input path classified in the current period
+    _empty_window: int = 0     #: empty results in the period (the Python path's; the live ones by difference)
+    _live_empty_at_window: int = 0
+    _skipped_at_window: int = 0
 
     @property
     def received(self) -> int:
@@ -136,7 +142,10 @@ class Statistics:
             ok = batch.status == 0
             classified = int(np.count_nonzero(ok))
             self._classified += classified
-            self._empty += int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
+            self._python_window += classified
+            empty = int(np.count_nonzero(ok & ~batch.compatible.any(axis=1)))
+            self._empty += empty
+            self._empty_window += empty
             self._uninformative += int(np.count_nonzero(batch.uninformative))
             self.time_total.add(classified, seconds)
             self.time_window.add(classified, seconds)
@@ -152,7 +161,9 @@ class Statistics:
                 self.frame_mismatch += 1
             else:
                 self._classified += 1
+                self._python_window += 1
                 self._empty += empty
+                self._empty_window += empty
                 self._uninformative += uninformative
                 self.time_total.add(1, seconds)
                 self.time_window.add(1, seconds)
@@ -199,13 +210,24 @@ class Statistics:
         return self.non_finite + self.frame_mismatch + self.malformed + self.errors
 
     def report(self, config: EstimatorConfig, now: float) -> tuple[int, str, list[tuple[str, str]]]:
-        """(level, message, key/values) for one diagnostics status; restarts the period."""
+        """(level, message, key/values) for one diagnostics status; restarts the period.
+
+        The level is WARN while the last period had empty results or skipped samples (the totals since
+        start stay in the values, and in the message).
+        """
         with self.lock:
             elapsed = now - self.window_start if self.window_start is not None else 0.0
             rate = self.window_count / elapsed if elapsed > 0 else 0.0
             window = self.time_window
+            live_classified, live_empty = int(self.live[LIVE_CLASSIFIED]), int(self.live[LIVE_EMPTY])
+            compiled_window = live_classified - self._live_at_window
+            python_window = self._python_window
+            empty_window = self._empty_window + live_empty - self._live_empty_at_window
+            skipped_window = self.skipped - self._skipped_at_window
             self.window_start, self._window_count, self.time_window = now, 0, Timing()
-            self._live_at_window = int(self.live[LIVE_CLASSIFIED])
+            self._live_at_window, self._live_empty_at_window = live_classified, live_empty
+            self._python_window = self._empty_window = 0
+            self._skipped_at_window = self.skipped
             values = [
                 ('input rate (Hz)', f'{rate:.1f}'),
                 ('samples received', str(self.received)),
@@ -240,6 +262,11 @@ class Statistics:
             ('bias torque (N*m)', ', '.join(f'{v:g}' for v in config.bias_torque)),
             ('rotated box bound', 'none: exact (domains mapped into the sensor frame)'),
         ]
-        level = WARN if (empty or skipped) else OK
-        message = f'{classified} classified, {skipped} skipped, {empty} empty' if level else 'ok'
+        values += [('samples served by the compiled loop, last period', str(compiled_window)),
+                   ('samples served by the Python path, last period', str(python_window)),
+                   ('empty results, last period', str(empty_window)),
+                   ('samples skipped, last period', str(skipped_window))]
+        level = WARN if (empty_window or skipped_window) else OK
+        message = (f'last period: {empty_window} empty, {skipped_window} skipped (since start: {classified} '
+                   f'classified, {skipped} skipped, {empty} empty)' if level else 'ok')
         return level, message, values

@@ -59,24 +59,36 @@ _STRUCTS: dict[str, tuple[struct.Struct, struct.Struct, struct.Struct]] = {
 
 _LE_HEAD = struct.Struct('<4xiII')
 _LE_SIX = struct.Struct('<6d')
+_LE_SEVEN = struct.Struct('<7d')
 _FRAMES: dict[bytes, str] = {}   #: decoded frame names (a few short ones; bounded)
 
 
 def decode_wrench(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
     """(sec, nanosec, frame_id, (fx, fy, fz, tx, ty, tz)) of one serialized WrenchStamped."""
+    return _decode_stamped(data, _LE_SIX, 6, 'the wrench')
+
+
+def decode_pose(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
+    """(sec, nanosec, frame_id, (x, y, z, qx, qy, qz, qw)) of one serialized PoseStamped."""
+    return _decode_stamped(data, _LE_SEVEN, 7, 'the pose')
+
+
+def _decode_stamped(data: bytes, doubles: struct.Struct, count: int, what: str) -> tuple[int, int, str,
+                                                                                         tuple[float, ...]]:
+    """A std_msgs/Header followed by ``count`` doubles (``doubles``: their little-endian struct)."""
     if data[:4] == HEADER_LE and len(data) >= 16:   # the usual case, in few steps
         sec, nanosec, length = _LE_HEAD.unpack_from(data)
         end = 16 + length
         start = 4 + ((12 + length + 7) & ~7)
-        if 0 < length <= MAX_STRING and start + 48 <= len(data) and data[end - 1] == 0:
+        if 0 < length <= MAX_STRING and start + 8 * count <= len(data) and data[end - 1] == 0:
             raw = data[16:end - 1]
             frame = _FRAMES.get(raw)
             if frame is None:
                 frame = _decode_frame(raw)
                 if len(_FRAMES) < 64 and len(raw) <= 256:
                     _FRAMES[raw] = frame
-            return sec, nanosec, frame, _LE_SIX.unpack_from(data, start)
-    return _decode_checked(data)
+            return sec, nanosec, frame, doubles.unpack_from(data, start)
+    return _decode_checked(data, count, what)
 
 
 def _decode_frame(raw: bytes) -> str:
@@ -86,15 +98,17 @@ def _decode_frame(raw: bytes) -> str:
         raise CdrError(f'frame_id is not UTF-8: {exc}') from None
 
 
-def _decode_checked(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
-    """:func:`decode_wrench` for any encapsulation, with a reason for every failure."""
+def _decode_checked(data: bytes, count: int = 6, what: str = 'the wrench') -> tuple[int, int, str,
+                                                                                    tuple[float, ...]]:
+    """:func:`_decode_stamped` for any encapsulation, with a reason for every failure."""
     if len(data) < 4:
         raise CdrError(f'{len(data)} bytes: too short for a CDR encapsulation header')
     kind = _ENCAPSULATIONS.get(bytes(data[:2]))
     if kind is None:
         raise CdrError(f'unknown CDR encapsulation {bytes(data[:2]).hex()}')
     order, align = kind
-    head, six, _ = _STRUCTS[order]
+    head, _, _ = _STRUCTS[order]
+    values = struct.Struct(f'{order}{count}d')
     body = memoryview(data)[4:]
     if len(body) < 12:
         raise CdrError(f'{len(data)} bytes: too short for a Header')
@@ -111,9 +125,9 @@ def _decode_checked(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
     except UnicodeDecodeError as exc:
         raise CdrError(f'frame_id is not UTF-8: {exc}') from None
     start = end + _pad(end, align)
-    if start + 48 > len(body):
-        raise CdrError(f'{len(data)} bytes: too short for the wrench')
-    return sec, nanosec, frame, six.unpack_from(body, start)
+    if start + 8 * count > len(body):
+        raise CdrError(f'{len(data)} bytes: too short for {what}')
+    return sec, nanosec, frame, values.unpack_from(body, start)
 
 
 def decode_wrenches(messages: Sequence[bytes]) -> Wrenches:
@@ -146,6 +160,14 @@ def encode_wrench(sec: int, nanosec: int, frame_id: str, values: Sequence[float]
     position = 8 + len(frame)
     return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame, b'\x00' * _pad(position, 8),
                      _LE_SIX.pack(*values)))
+
+
+def encode_pose(sec: int, nanosec: int, frame_id: str, values: Sequence[float]) -> bytes:
+    """A serialized PoseStamped (little-endian XCDR1), ``values`` = (x, y, z, qx, qy, qz, qw)."""
+    frame = _string(frame_id)
+    position = 8 + len(frame)
+    return b''.join((HEADER_LE, _STAMP.pack(sec, nanosec), frame, b'\x00' * _pad(position, 8),
+                     _LE_SEVEN.pack(*values)))
 
 
 def _string(text: str) -> bytes:

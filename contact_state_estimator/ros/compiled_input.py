@@ -12,10 +12,13 @@ and publishes both outputs, calling librcl directly (``rcl_wait``,
 handles rclpy made).  It hands control back to Python:
 
 - when a message is not the usual one (the Python path then handles it:
-  malformed input, a frame mismatch, a value not finite, a pose too old ...);
+  malformed input, a frame mismatch, a value not finite); a stale or missing
+  pose does not make it return: the sample is not filtered by configuration,
+  and its note says why (poses reach it through the model's pose slots,
+  without a poke);
 - when something changes: :meth:`CompiledInput.poke` bumps a generation
   number and triggers a guard condition in the wait set (a parameter set, a
-  pose, a reset, a tare);
+  reset, a tare);
 - after a run of at most ``period`` ns (the node's ``RUN_NS``, 0.1 s), so
   that the node asks who subscribes, and merges the loop's counts into its
   statistics and the tracker's state into the tracker (and, while no input
@@ -155,7 +158,8 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
           counters: np.ndarray, times: np.ndarray, tracking: bool,
           cfg_f: np.ndarray, cfg_i: np.ndarray, frame: np.ndarray, augmented: np.ndarray,
           piece_start: np.ndarray, piece_axes: np.ndarray, target_start: np.ndarray, target_pieces: np.ndarray,
-          subsets_t: np.ndarray, pose: np.ndarray, task: np.ndarray, names: np.ndarray, starts: np.ndarray,
+          subsets_t: np.ndarray, pose: np.ndarray, pose_f: np.ndarray, pose_i: np.ndarray, task: np.ndarray,
+          names: np.ndarray, starts: np.ndarray,
           notes: np.ndarray, note_starts: np.ndarray, scratch: np.ndarray, scratch_bytes: np.ndarray,
           compatible: np.ndarray, fused: np.ndarray, result: np.ndarray, estimate: np.ndarray,
           out_i: np.ndarray, belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
@@ -207,8 +211,8 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
             copy(data.ctypes.data, message[0], n)
             steady(now.ctypes.data)
             if classify_message(data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start,
-                                target_pieces, subsets_t, pose, task, names, starts, scratch, scratch_bytes,
-                                compatible, fused, result, out_i) != mp.HANDLED:
+                                target_pieces, subsets_t, pose, pose_f, pose_i, task, names, starts, scratch,
+                                scratch_bytes, compatible, fused, result, out_i) != mp.HANDLED:
                 return FALLBACK
             steady(now.ctypes.data + 8)
             seconds = (now[1] - now[0]) * 1e-9
@@ -385,11 +389,12 @@ def rehearse(model: MessageModel, messages: list[bytes]) -> None:
         n = min(len(data), len(model.data))
         model.data[:n] = np.frombuffer(data[:n], dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
-         task, names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result, estimate,
-         out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = model.arguments()
+         pose_f, pose_i, task, names, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result,
+         estimate, out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = model.arguments()
         if functions.classify_message(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes,
-                                      target_start, target_pieces, subsets_t, pose, task, names, starts, scratch,
-                                      scratch_bytes, compatible, fused, result, out_i) == mp.HANDLED and tracking:
+                                      target_start, target_pieces, subsets_t, pose, pose_f, pose_i, task, names,
+                                      starts, scratch, scratch_bytes, compatible, fused, result,
+                                      out_i) == mp.HANDLED and tracking:
             functions.track_message(model.data, cfg_f, cfg_i, fused, belief, move, explain, proper, rate, prior,
                                     state_f, state_i, task, names, starts, notes, note_starts, scratch, scratch_bytes,
                                     estimate, out_i)

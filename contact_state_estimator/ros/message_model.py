@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ..compiled import message_path as mp
 from ..estimation.estimator import Estimator
-from ..estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion
+from ..estimation.fusion import ESTIMATE_NOTES, NO_GEOMETRY, NO_POSE, UNSOLVED, Fusion, joined
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import ON_CHANGE
 from ..estimation.tracking import MAX_STEP, MIN_EVIDENCE_STEP, OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
@@ -73,10 +74,16 @@ class MessageModel:
         self.frame = np.frombuffer(config.frame_id.encode('utf-8'), dtype=np.uint8).copy()
         self.separating = arrays   #: (augmented, piece_start, piece_axes, target_start, target_pieces)
         self.subsets_t = np.ascontiguousarray(estimator._subsets_t, dtype=np.bool_)
-        self.pose = np.ones(s, dtype=np.bool_)
+        # The latest pose in two slots, written in turn (write_pose): flags, stamps, modes and the write count.
+        self.pose = np.ones((2, s), dtype=np.bool_)
+        self.pose_f = np.zeros(2)
+        self.pose_i = np.zeros(mp.POSE_I, dtype=np.int64)
+        self._pose_lock = threading.Lock()   #: one writer at a time (the pose thread, its worker, load)
         self.task = np.frombuffer(_string(config.task.name), dtype=np.uint8).copy()
         self.names, self.starts = _chunks(list(estimator.names))
-        self.notes, self.note_starts = _chunks(['', NO_GEOMETRY, NO_POSE])
+        pose_notes = ['', NO_GEOMETRY, NO_POSE, fusion.stale, UNSOLVED]   # (the order of mp.NOTE_*)
+        self.notes, self.note_starts = _chunks([joined(note, k) for note in pose_notes
+                                                for k in range(len(ESTIMATE_NOTES))])
         if tracker is not None:
             self.tracker_model: tuple[np.ndarray, ...] = tuple(np.ascontiguousarray(a) for a in tracker.model)
         else:   # (move, explain, proper, rate, prior) of a model that is never stepped
@@ -123,9 +130,11 @@ class MessageModel:
         The live model's arrays may be in use by the input thread meanwhile.
         """
         twin = copy.copy(self)
-        for name in ('cfg_f', 'cfg_i', 'pose', 'belief', 'state_f', 'state_i', 'data', 'compatible', 'fused',
-                     'result', 'estimate', 'out_i', 'run_f', 'run_i', 'key', 'held_result', 'held_estimate'):
+        for name in ('cfg_f', 'cfg_i', 'pose', 'pose_f', 'pose_i', 'belief', 'state_f', 'state_i', 'data',
+                     'compatible', 'fused', 'result', 'estimate', 'out_i', 'run_f', 'run_i', 'key', 'held_result',
+                     'held_estimate'):
             setattr(twin, name, getattr(self, name).copy())
+        twin._pose_lock = threading.Lock()
         twin.scratch = np.zeros(1)
         twin.scratch_bytes = twin.scratch.view(np.uint8)
         return twin
@@ -168,20 +177,32 @@ class MessageModel:
             self.state_f[mp.CHANGED_AT] = math.nan if tracker.changed_at is None else tracker.changed_at
             self.state_i[mp.ESTIMATE_AT] = tracker.estimate
             self.state_i[mp.OUTSIDE_AT] = tracker.outside
-        latest = fusion.latest_pose
-        if fusion.configuration is None:
-            self.cfg_i[mp.POSE_MODE] = mp.NO_GEOMETRY_MODE
-        elif latest is None:
-            self.cfg_i[mp.POSE_MODE] = mp.NO_POSE_MODE
-        else:
-            flags, stamp = latest
-            self.cfg_f[mp.POSE_STAMP] = stamp
-            if flags is None:
-                self.cfg_i[mp.POSE_MODE] = mp.POSE_NO_FLAGS_MODE
-            else:
-                self.cfg_i[mp.POSE_MODE] = mp.POSE_FLAGS_MODE
-                self.pose[:] = flags
+        self.write_pose()
         return True
+
+    def write_pose(self) -> None:
+        """Put the fusion's latest pose into the slot the compiled path is not reading; then make it the one.
+
+        The pose thread calls it for each pose (the loop reads the next message's pose from the arrays,
+        without a poke), and :meth:`load` before each run.
+        """
+        fusion = self.fusion
+        latest = fusion.latest_pose
+        with self._pose_lock:
+            slot = 1 - int(self.pose_i[mp.ACTIVE] & 1)
+            if fusion.configuration is None:
+                self.pose_i[slot] = mp.NO_GEOMETRY_MODE
+            elif latest is None:
+                self.pose_i[slot] = mp.NO_POSE_MODE
+            else:
+                flags, stamp = latest
+                self.pose_f[slot] = stamp
+                if flags is None:
+                    self.pose_i[slot] = mp.POSE_NO_FLAGS_MODE
+                else:
+                    self.pose[slot] = flags
+                    self.pose_i[slot] = mp.POSE_FLAGS_MODE
+            self.pose_i[mp.ACTIVE] += 1
 
     def _load_run(self, held: Held, held_estimate: Held, tracking: bool) -> bool:
         key, pending, last = self.policy.state()
@@ -250,7 +271,8 @@ class MessageModel:
 
     def arguments(self) -> tuple[Any, ...]:
         """The arguments of the compiled loop that come from the model, in its order."""
-        return (self.cfg_f, self.cfg_i, self.frame, *self.separating, self.subsets_t, self.pose, self.task,
+        return (self.cfg_f, self.cfg_i, self.frame, *self.separating, self.subsets_t, self.pose, self.pose_f,
+                self.pose_i, self.task,
                 self.names, self.starts, self.notes, self.note_starts, self.scratch, self.scratch_bytes,
                 self.compatible, self.fused, self.result, self.estimate, self.out_i, self.belief,
                 *self.tracker_model, self.state_f, self.state_i, self.data, self.run_f, self.run_i, self.key,

@@ -23,7 +23,7 @@ import time
 from typing import Any, Callable, Iterator, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
@@ -53,7 +53,6 @@ from ..estimation.estimator import (
 from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
-from ..estimation.poses import planar_pose
 from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
 from ..estimation.statistics import LIVE_EMPTY, LIVE_RETURN_CODE, Statistics
@@ -75,6 +74,7 @@ from .fastdds_profile import apply_profile
 from .markers import marker_array
 from .message_model import MessageModel
 from .messages import situations_msg, task_description_msg, wrench_numbers
+from .pose_input import PoseInput
 from .shutdown import shut_down
 from .wrench_input import WrenchInput
 
@@ -102,9 +102,6 @@ TASK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 OUTPUT_TOPIC = 'contact_situations'
 ESTIMATE_TOPIC = 'contact_estimate'
 INPUT_TOPIC = 'wrench'
-POSE_TOPIC = 'pose'
-#: Poses: the newest is what counts (one solved at a time); best effort connects to any publisher.
-POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 RESET_SERVICE = '~/reset_tracking'
 MARKERS_TOPIC = '~/markers'
 #: Seconds between two marker arrays, at most (they are for eyes, not for control).
@@ -306,7 +303,7 @@ class ContactStateEstimatorNode(Node):
         self.create_service(Trigger, TARE_SERVICE, self._on_tare)
         self.create_service(Classify, CLASSIFY_SERVICE, self._on_classify)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset_tracking)
-        self.create_subscription(PoseStamped, POSE_TOPIC, self._guarded(self._on_pose), POSE_QOS)
+        self._poses = PoseInput(self, lambda: self._snapshot, self.stats, self._warn, self._on_input_error)
         self._timer = self.create_timer(1.0, self._guarded(self.publish_diagnostics))
         self._markers = self.create_publisher(MarkerArray, MARKERS_TOPIC, 1)
         self._latest: tuple[Any, Any, int, int] | None = None   #: (minimal, wrench, sec, nanosec) for markers
@@ -334,6 +331,7 @@ class ContactStateEstimatorNode(Node):
         self._input.coalesce = float(values['input.coalesce'])
         self._arm_compiled()
         self._request_start_latency(int(values[LATENCY]))
+        self._poses.start()
         # Last: nothing may answer before the node is whole.  The rehearsal runs after the input thread
         # is up (starting it evicts what the rehearsal warms) and before it takes its first message.
         self._input.start(before_serving=lambda: self._rehearse(self._snapshot, self._config.frame_id))
@@ -396,7 +394,8 @@ class ContactStateEstimatorNode(Node):
         return str(self._input.topic)
 
     def destroy_node(self) -> None:
-        """Stop the wrench thread, then destroy the node."""
+        """Stop the wrench and pose threads, then destroy the node."""
+        self._poses.stop()
         self._input.stop()
         if not self._input.alive:   # (else it may still take into them: left to the process's end)
             self._buffers.close()
@@ -624,6 +623,19 @@ class ContactStateEstimatorNode(Node):
         elif reason == compiled_input.ERROR:
             raise RuntimeError(f'rcl returned {int(self.stats.live[LIVE_RETURN_CODE])} in the compiled input loop')
         return True
+
+    def _why_python(self) -> str:
+        """Why the Python input path serves where it does, rather than the compiled loop ('' if it need not)."""
+        status = compiled_input.loaded()
+        if status.serve is None:
+            return status.status
+        snapshot = self._snapshot
+        reasons = [why for why, on in (('markers.enabled', snapshot.view is not None),
+                                       ('input.coalesce > 0', self._input.coalesce > 0),
+                                       ('a tare is running', self._tare is not None),
+                                       ('outputs too long for its buffers', snapshot.model is None)) if on]
+        return ', '.join(reasons) or ('only for the messages the compiled loop hands back (malformed, not UTF-8, '
+                                      'another frame_id, values not finite)')
 
     def _on_idle(self) -> None:
         snapshot = self._snapshot
@@ -877,20 +889,6 @@ class ContactStateEstimatorNode(Node):
 
     # -- poses and tracking ------------------------------------------------------------------
 
-    def _on_pose(self, msg: PoseStamped) -> None:
-        """A measured pose: solve the configuration test there (this thread, not the wrench one)."""
-        p, q = msg.pose.position, msg.pose.orientation
-        snapshot = self._snapshot
-        pose = planar_pose((p.x, p.y, p.z), (q.x, q.y, q.z, q.w), snapshot.estimator.config.sensor.plane)
-        if pose is None:
-            self.stats.count_bad_pose()
-            self._warn('bad_pose', 'skipping a pose with NaN or inf values or a zero quaternion')
-            return
-        start = time.perf_counter()
-        snapshot.fusion.set_pose(pose, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-        self._input.poke()
-        self.stats.record_pose(time.perf_counter() - start)
-
     def _on_reset_tracking(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """Restart the tracker from its prior (before the next sample)."""
         snapshot = self._snapshot
@@ -973,9 +971,13 @@ class ContactStateEstimatorNode(Node):
         values.append(('cpu wake-up latency', self._latency.describe()))
         values.append(('inner loops', compiled.status()))
         values.append(('input loop', compiled_input.loaded().status))
+        values.append(('input loop, why the Python path serves', self._why_python()))
         values.append(('blas threads', blas_threads.status()))
+        cells = self._poses.cells
         values.append(('configuration', 'no part geometry (explicit task)' if fusion.configuration is None else
-                       f'{fusion.configuration.solved} pose cells solved'))
+                       f'{fusion.configuration.solved} pose cells solved ({cells.solved} by the worker, longest '
+                       f'{cells.longest * 1e3:.1f} ms; {cells.dropped} requests superseded)'))
+        values.append(('poses superseded (latest wins)', str(self._poses.superseded)))
         status = DiagnosticStatus(
             level=bytes([level]), name=f'{self.get_name()}: classification', message=message,
             hardware_id=self._config.frame_id or self._config.task.name,

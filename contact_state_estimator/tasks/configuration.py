@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass
 import math
+import threading
 from typing import Sequence
 
 import numpy as np
@@ -162,6 +163,7 @@ class ConfigurationTest:
         self._cell_bounds = PoseBounds(bounds.position + self.cell[0] * math.sqrt(0.5),
                                        bounds.orientation + self.cell[1] * 0.5)
         self._cache: OrderedDict[tuple[int, int, int], BoolArray] = OrderedDict()
+        self._lock = threading.Lock()   #: the cache is changed by one thread at a time (a look-up needs no lock)
         self.solved = 0   #: cells solved so far (the rest were cache hits)
 
     def cell_of(self, pose: PlanarPose) -> tuple[int, int, int]:
@@ -178,14 +180,17 @@ class ConfigurationTest:
         key = self.cell_of(pose)
         hit = self._cache.get(key)
         if hit is not None:
-            self._cache.move_to_end(key)
+            with self._lock:
+                if key in self._cache:
+                    self._cache.move_to_end(key)
             return hit
         q, r = self.cell
         centre = PlanarPose(key[0] * q, key[1] * q, key[2] * r)
         result = compatible_at(self.geometry, self.situations, centre, self._cell_bounds)
         result.setflags(write=False)
-        self._cache[key] = result
-        self.solved += 1
-        if len(self._cache) > CACHE_CELLS:
-            self._cache.popitem(last=False)
+        with self._lock:
+            self._cache[key] = result
+            self.solved += 1
+            if len(self._cache) > CACHE_CELLS:
+                self._cache.popitem(last=False)
         return result

@@ -77,11 +77,12 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
         n = len(data)
         model.data[:n] = np.frombuffer(data, dtype=np.uint8)
         (cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start, target_pieces, subsets_t, pose,
-         task_chunk, name_chunks, starts, notes, note_starts, scratch, scratch_bytes, compatible, fused, result,
-         estimate, out_i, belief, move, explain, proper, rate, prior, state_f, state_i, *_) = model.arguments()
+         pose_f, pose_i, task_chunk, name_chunks, starts, notes, note_starts, scratch, scratch_bytes, compatible,
+         fused, result, estimate, out_i, belief, move, explain, proper, rate, prior, state_f, state_i,
+         *_) = model.arguments()
         code = classify(model.data, n, cfg_f, cfg_i, frame, augmented, piece_start, piece_axes, target_start,
-                        target_pieces, subsets_t, pose, task_chunk, name_chunks, starts, scratch, scratch_bytes,
-                        compatible, fused, result, out_i)
+                        target_pieces, subsets_t, pose, pose_f, pose_i, task_chunk, name_chunks, starts, scratch,
+                        scratch_bytes, compatible, fused, result, out_i)
         # the Python way
         try:
             sec, nanosec, frame_id, six = decode_wrench(data)
@@ -96,9 +97,8 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
             fell_back += 1
             continue
         tracked = fusion_a.update_one(s.compatible, stamp) if fusion_a.tracker is not None else None
-        if code == mp.FALLBACK:   # then only for a pose with an age note, a frame beyond ASCII, or a huge sum
-            assert (tracked is not None and tracked[2] not in ('', NO_GEOMETRY, NO_POSE)) \
-                or not frame_id.isascii() or not math.isfinite(sum(six)), k
+        if code == mp.FALLBACK:   # then only for a sum that overflows (the stamped values are finite)
+            assert not math.isfinite(sum(six)), k
             if fusion_b.tracker is not None:
                 fusion_b.update_one(s.compatible, stamp)
             fell_back += 1
@@ -174,17 +174,30 @@ def test_random_tasks_with_the_awkward_samples(functions):
     assert totals[0] > 500 and totals[1] >= 8 * 6 and totals[2] > 0
 
 
-@pytest.mark.parametrize('frame', ['', 'b', 'ab', 'abc', 'abcd', 'a_longer_frame_id', 'sensör'])
+@pytest.mark.parametrize('frame', ['', 'b', 'ab', 'abc', 'abcd', 'a_longer_frame_id', 'sensör', 'блок', '力覚センサ',
+                                   'grip😀'])
 def test_every_frame_length_and_no_frame_check(functions, frame):
-    """The frame_id's length moves every later field's padding; '' in the parameters accepts any frame."""
+    """The frame_id's length moves every later field's padding; '' in the parameters accepts any frame.
+    Any valid UTF-8 is served (two, three and four bytes a character)."""
     task = load_task(GEOMETRIC)
     rng = np.random.default_rng(len(frame))
     messages = _messages(rng, task, EPS, 60, frame)
     handled, fell_back, _ = _run(functions, task, {'frame_id': ''}, FusionSettings(), messages)
-    if frame.isascii():
-        assert handled > 30
-    else:
-        assert handled == 0 and fell_back == 60   # the Python path checks UTF-8
+    assert handled > 30 and fell_back == 0
+    handled, fell_back, _ = _run(functions, task, {'frame_id': frame}, FusionSettings(), messages)
+    assert handled > 30 and fell_back == 0   # the configured frame, compared as UTF-8 bytes
+
+
+@pytest.mark.parametrize('raw', [b'\xff', b'\xc0\x80', b'\xe0\x80\x80', b'\xed\xa0\x80', b'\xf4\x90\x80\x80',
+                                 b'\xf8\x88\x80\x80\x80', b'ab\xc3', b'\xe2\x82', b'\x80', b'\xc3\x28'])
+def test_invalid_utf8_frames_go_to_the_python_path(functions, raw):
+    """Overlong forms, surrogates, beyond U+10FFFF, cut sequences, stray continuation bytes: as Python says."""
+    with pytest.raises(UnicodeDecodeError):
+        raw.decode('utf-8')
+    task = load_task(GEOMETRIC)
+    good = encode_wrench(1, 2, 'x' * len(raw), [0.0, 3.0, 0.0, 0.0, 0.0, 0.05])
+    bad = good[:16] + raw + good[16 + len(raw):]
+    assert _run(functions, task, {'frame_id': ''}, FusionSettings(), [good, bad])[:2] == (1, 1)
 
 
 @pytest.mark.parametrize('frame', ['b', 'ab', 'abcd', 'a_longer_frame_id'])
@@ -209,10 +222,10 @@ def test_poses_fresh_and_old_with_a_sensor_and_a_bias(functions):
                 for k, (fx, fy, tau) in enumerate(rows.tolist())]
     poses = {20: (PlanarPose(0.0, 0.0, 0.0), 1.02),      # seated: it filters
              60: (PlanarPose(0.03, 0.03, 0.3), 1.06),    # far from everything: only free
-             100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}      # too old: the Python path writes the note
+             100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}      # too old: not used, and the note says so
     handled, fell_back, _ = _run(functions, task, values, FusionSettings(pose_timeout=0.1), messages, poses,
                               resets={70})
-    assert handled > 50 and fell_back >= 40
+    assert handled > 100 and fell_back == 0
 
 
 def test_nobody_listening_and_no_tracker(functions):

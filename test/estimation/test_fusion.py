@@ -40,7 +40,7 @@ def test_a_fresh_pose_filters_and_an_old_one_does_not(task):
     free = task.situation_names.index('free')
     assert out.configuration_used.tolist() == [True, True, False]
     assert out.fused[0].tolist() == [j == free for j in range(len(task.situations))]
-    assert out.fused[2].all() and 'pose_timeout 0.1 s' in out.note[2] and out.note[0] == ''
+    assert out.fused[2].all() and 'pose_timeout (0.1 s)' in out.note[2] and out.note[0] == ''
     assert task.situation_names[out.estimate[1]] == 'free'
 
 

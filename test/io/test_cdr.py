@@ -161,7 +161,7 @@ def test_prepared_encoders_give_the_same_bytes_for_any_frame_and_encode_nothing_
     prepared.prepare(sets)
     estimates.prepare(compatible for compatible, _, _ in sets)
     cached = (dict(prepared._middles), dict(estimates._heads), dict(estimates._fused))
-    assert len(cached[0]) == 2 * len({(c.tobytes(), u) for c, _, u in sets}) and len(cached[1]) == 2 * len(names)
+    assert len(cached[0]) == 2 * len({(c.tobytes(), u) for c, _, u in sets}) and len(cached[1]) == 2 * (len(names) + 1)
     posterior = np.full(9, 1 / 9)
     for k, frame in enumerate(FRAME_LENGTHS * 3):
         compatible, minimal, uninformative = sets[k % len(sets)]

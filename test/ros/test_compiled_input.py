@@ -145,9 +145,11 @@ def test_a_parameter_set_a_pose_and_a_reset_reach_the_loop_at_once(ros):
     assert node.set_parameters([Parameter('epsilon.tau', value=0.5)])[0].successful
     after = send(node, probe, [wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=11)])[0]
     assert len(after.compatible) > len(before.compatible)   # the wider box, on the very next sample
-    # a pose: the next estimate is fused with it
+    # a pose: once its cell is solved (on the worker), the next estimate is fused with it, with no poke
+    generation = int(node._input.generation[0])
     probe.pose_pub.publish(pose_msg(0.0, 0.0, 0.0, sec=11, nanosec=500_000_000))
-    assert probe.spin_until(lambda: node.stats.poses >= 1, 5.0)
+    assert probe.spin_until(lambda: node.stats.poses >= 1, 5.0) and node._poses.cells.wait_idle(10.0)
+    assert int(node._input.generation[0]) == generation   # the loop was not made to return
     count = len(probe.estimates)
     send(node, probe, [wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=11, nanosec=600_000_000)])
     assert probe.spin_until(lambda: len(probe.estimates) > count, 5.0)

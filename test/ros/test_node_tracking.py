@@ -11,6 +11,7 @@ from ros_helpers import TASK, pose_msg, send, start, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
+from contact_state_estimator.estimation.fusion import HELD
 from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator
 
 EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': MINI45_EPS[2]}
@@ -32,6 +33,7 @@ def feed(node, probe, seq, until: int | None = None):
             seen = node.stats.poses
             probe.pose_pub.publish(pose_msg(x, y, yaw, *stamp(float(seq.pose_stamps[pose_k]))))
             assert probe.spin_until(lambda seen=seen: node.stats.poses > seen), 'pose not taken'
+            assert node._poses.cells.wait_idle(10.0), 'cell not solved'   # (as the pose's samples would wait)
             pose_k += 1
         fx, fy, tau = seq.wrenches[k]
         send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(float(seq.stamps[k])))])
@@ -75,13 +77,14 @@ def test_an_old_pose_is_not_used_and_the_note_says_why(ros):
     assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
     seen = node.stats.poses
     probe.pose_pub.publish(pose_msg(0.03, 0.03, 0.3, *stamp(0.0)))   # far from everything: only free
-    assert probe.spin_until(lambda: node.stats.poses > seen)
+    assert probe.spin_until(lambda: node.stats.poses > seen) and node._poses.cells.wait_idle(10.0)
     push = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])
     send(node, probe, [wrench_msg(*push, 'block', *stamp(0.01)), wrench_msg(*push, 'block', *stamp(0.2))])
     assert probe.spin_until(lambda: len(probe.estimates) >= 2)
     fresh, old = probe.estimates[-2:]
-    assert fresh.configuration_used and fresh.fused == [] and fresh.note == ''   # a push in free space: nothing fits
-    assert not old.configuration_used and 'pose_timeout 0.05 s' in old.note
+    # a push in free space: nothing fits, and the estimate (free) is held through what may be an outlier
+    assert fresh.configuration_used and fresh.fused == [] and fresh.note == HELD and fresh.estimate == 'free'
+    assert not old.configuration_used and 'pose_timeout (0.05 s)' in old.note
     assert 'v2_on_floor' in old.fused
 
 

@@ -1,0 +1,111 @@
+"""Configuration at measured poses without waiting: a solved cell is a look-up, a cold one goes to a worker.
+
+The configuration test solves one pose cell in tens of milliseconds
+(:mod:`..tasks.configuration`), while poses come at up to a few kHz.  So the
+pose path never solves: :meth:`CellSolver.look_up` answers from the cells
+already solved, and hands a cell not yet solved to a worker thread of its own,
+the latest request first (an older request is dropped when a newer one comes:
+by then the part has moved on).  Meanwhile the pose's samples are not filtered
+by configuration (the sound answer: every situation stays possible), and
+their note says the cell is being solved.  When the worker has solved a cell,
+``on_solved`` is called from the worker's thread, so that the latest pose can
+use it at once.
+
+Nothing here imports rclpy: the node's pose thread and the tests use it alike.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable
+
+from ..geometry.cones import BoolArray
+from ..tasks.configuration import ConfigurationTest, PlanarPose
+
+#: What the worker calls when it has solved a cell: (the test, the pose that asked, its flags).
+Solved = Callable[[ConfigurationTest, PlanarPose, BoolArray], None]
+
+
+class CellSolver:
+    """Cold configuration cells, solved on a thread of its own, the latest request first."""
+
+    def __init__(self, on_solved: Solved | None = None, on_error: Callable[[BaseException], None] | None = None,
+                 ) -> None:
+        self._on_solved = on_solved
+        self._on_error = on_error
+        self._wake = threading.Condition()
+        self._pending: tuple[ConfigurationTest, PlanarPose] | None = None
+        self._stopping = False
+        self._solving = False
+        self.requested = 0   #: cold cells asked for
+        self.dropped = 0     #: requests replaced by a newer one before the worker took them
+        self.solved = 0      #: cells the worker solved
+        self.seconds = 0.0   #: time spent solving, in all
+        self.longest = 0.0   #: the longest solve (s)
+        self._thread = threading.Thread(target=self._run, name='pose cells', daemon=True)
+        self._thread.start()
+
+    def look_up(self, test: ConfigurationTest, pose: PlanarPose) -> BoolArray | None:
+        """The pose's flags if its cell is solved; else None, and the cell is asked of the worker."""
+        flags = test.cached(pose)
+        if flags is None:
+            self.request(test, pose)
+        return flags
+
+    def request(self, test: ConfigurationTest, pose: PlanarPose) -> None:
+        """Ask the worker to solve the cell of ``pose`` (replacing any request it has not taken yet)."""
+        with self._wake:
+            if self._pending is not None:
+                self.dropped += 1
+            self._pending = (test, pose)
+            self.requested += 1
+            self._wake.notify()
+
+    @property
+    def busy(self) -> bool:
+        """Whether a request waits or is being solved."""
+        return self._pending is not None or self._solving
+
+    def _run(self) -> None:
+        while True:
+            with self._wake:
+                while self._pending is None and not self._stopping:
+                    self._wake.wait()
+                if self._stopping:
+                    return
+                test, pose = self._pending   # type: ignore[misc]
+                self._pending = None
+                self._solving = True
+            try:
+                start = time.perf_counter()
+                flags = test.compatible(pose)   # (a cell solved meanwhile is a look-up)
+                spent = time.perf_counter() - start
+                self.solved += 1
+                self.seconds += spent
+                self.longest = max(self.longest, spent)
+                if self._on_solved is not None and not self._stopping:
+                    self._on_solved(test, pose, flags)
+            except Exception as exc:  # noqa: BLE001 - the worker outlives any one cell
+                if self._on_error is not None:
+                    self._on_error(exc)
+            finally:
+                self._solving = False
+
+    def wait_idle(self, timeout: float) -> bool:
+        """Wait until nothing is pending or being solved (tests); True if so within ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while self.busy:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.002)
+        return True
+
+    def stop(self) -> None:
+        """End the worker (a cell being solved is finished first, its result dropped)."""
+        with self._wake:
+            self._stopping = True
+            self._pending = None
+            self._wake.notify()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)

@@ -1,0 +1,102 @@
+"""The pose subscription on a thread of its own: the latest pose wins, a solved cell is a look-up.
+
+A robot streams its tool pose at 100 Hz to 1 kHz.  Nothing about poses runs
+on the executor thread that answers parameters and services, and nothing
+pokes the compiled wrench loop: the pose thread (a :class:`.WrenchInput` on
+``pose``, raw and drained) takes the queued poses, keeps only the newest,
+finds its configuration cell (:class:`..estimation.pose_cells.CellSolver`:
+cached at once, or solved on the worker meanwhile) and hands the result to
+both wrench paths: the snapshot's :class:`.Fusion` (the Python path) and its
+:class:`.MessageModel`'s pose slots (the compiled loop reads them with the
+next message).
+"""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+from typing import Any, Callable
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from ..estimation.pose_cells import CellSolver
+from ..estimation.poses import planar_pose
+from ..estimation.statistics import Statistics
+from ..geometry.cones import BoolArray
+from ..io.cdr import CdrError, decode_pose
+from ..tasks.configuration import ConfigurationTest, PlanarPose
+from .wrench_input import WrenchInput
+
+POSE_TOPIC = 'pose'
+#: Poses: the newest is what counts (DDS keeps one); best effort connects to any publisher.
+POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+class PoseInput:
+    """The ``pose`` topic, served by its own thread; the configuration of its latest pose, for both wrench paths."""
+
+    def __init__(self, node: Node, snapshot: Callable[[], Any], stats: Statistics,
+                 warn: Callable[[str, str], None], on_error: Callable[[BaseException], None]) -> None:
+        self._snapshot = snapshot   #: the node's current snapshot (fusion, model, estimator)
+        self._stats = stats
+        self._warn = warn
+        self._lock = threading.Lock()   #: the pose thread and the worker publish one at a time
+        self._latest: tuple[ConfigurationTest | None, PlanarPose, float] | None = None
+        self.superseded = 0   #: poses taken but dropped for a newer one of the same wake-up
+        self.cells = CellSolver(self._on_solved, on_error)
+        self._input = WrenchInput(node, PoseStamped, POSE_TOPIC, POSE_QOS, self._on_batch, on_error)
+        self._input.os_thread_name = 'pose input'
+
+    def start(self) -> None:
+        """Start taking poses."""
+        self._input.start()
+
+    def stop(self) -> None:
+        """Stop the thread and the worker."""
+        self._input.stop()
+        self.cells.stop()
+
+    @property
+    def topic(self) -> str:
+        """The resolved pose topic."""
+        return str(self._input.topic)
+
+    def _on_batch(self, raw: list[bytes]) -> None:
+        self.superseded += len(raw) - 1
+        start = time.perf_counter()
+        try:
+            sec, nanosec, _, seven = decode_pose(raw[-1])
+        except (CdrError, struct.error, TypeError) as exc:
+            self._stats.count_bad_pose()
+            self._warn('bad_pose', f'skipping a malformed PoseStamped message: {exc}')
+            return
+        snapshot = self._snapshot()
+        pose = planar_pose(seven[:3], seven[3:], snapshot.estimator.config.sensor.plane)
+        if pose is None:
+            self._stats.count_bad_pose()
+            self._warn('bad_pose', 'skipping a pose with NaN or inf values or a zero quaternion')
+            return
+        stamp = sec + nanosec * 1e-9
+        test = snapshot.fusion.configuration
+        flags = self.cells.look_up(test, pose) if test is not None else None
+        self._latest = (test, pose, stamp)
+        self._publish(snapshot, flags, stamp)
+        self._stats.record_pose(time.perf_counter() - start)
+
+    def _publish(self, snapshot: Any, flags: BoolArray | None, stamp: float) -> None:
+        with self._lock:
+            snapshot.fusion.set_pose_flags(flags, stamp)
+            if snapshot.model is not None:
+                snapshot.model.write_pose()
+
+    def _on_solved(self, test: ConfigurationTest, pose: PlanarPose, flags: BoolArray) -> None:
+        """The worker solved a cell: if the latest pose is in it, its samples use it from now on."""
+        latest = self._latest
+        if latest is None or latest[0] is not test or test.cell_of(latest[1]) != test.cell_of(pose):
+            return
+        snapshot = self._snapshot()
+        if snapshot.fusion.configuration is test:
+            self._publish(snapshot, flags, latest[2])
