@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 import time
 
 import numpy as np
+from physical_sequences import EPS, TASK_FILES, Generator, Sequence
 
 from contact_state_estimator import load_task
 from contact_state_estimator.estimation.fusion import FusionSettings
 from contact_state_estimator.estimation.tracking import NONE, Tracker, TrackingSettings
 from contact_state_estimator.tasks.configuration import ConfigurationTest, PlanarPose
-from physical_sequences import EPS, TASK_FILES, Generator, Sequence
 
 METHODS = ('filter', 'rule')
 #: A change into a situation that is decisive for this long (s) must be reached (the target).

@@ -166,10 +166,10 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
 
 
 def convex_overlap(clip: np.ndarray, subjects: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(areas, perimeters) of each ``subjects[i]`` (a convex polygon, (m, 2)) clipped by ``clip`` ((n, 2), convex,
-    counter-clockwise): Sutherland-Hodgman, one half-plane per edge of ``clip``.
+    """(areas, perimeters) of each convex ``subjects[i]`` ((m, 2)) clipped by the convex ``clip`` ((n, 2)).
 
-    The intersection of two convex polygons, as ``shapely.intersection``'s area and length give it (up to
+    ``clip`` is counter-clockwise; Sutherland-Hodgman, one half-plane per edge of ``clip``.  The
+    intersection of two convex polygons, as ``shapely.intersection``'s area and length give it (up to
     rounding): :meth:`..tasks.feasibility.Scene.overlaps` takes it where both parts are convex.
     """
     count, m = subjects.shape[0], subjects.shape[1]

@@ -44,12 +44,12 @@ CFG_F = 27
 AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, RUN_AT = 0, 1, 2, 3, 4, 5, 6
 CFG_I = 7
 #: A pose slot's mode (pose_i[slot])
-NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE = 0, 1, 2, 3
+NO_GEOMETRY_MODE, NO_POSE_MODE, POSE_FLAGS_MODE, POSE_NO_FLAGS_MODE, POSE_COARSE_MODE = 0, 1, 2, 3, 4
 ACTIVE = 2   #: pose_i[ACTIVE]: the writes so far (its parity: the slot to read)
 POSE_I = 3
 #: The pose's note (out_i[NOTE]): why configuration was not used; the chunk of ``notes`` is NOTE * 3 plus the
 #: estimate's note (0 in the fused set, 1 held, 2 none: ..estimation.fusion.ESTIMATE_NOTES)
-NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE, NOTE_STALE, NOTE_UNSOLVED = 0, 1, 2, 3, 4
+NOTE_USED, NOTE_NO_GEOMETRY, NOTE_NO_POSE, NOTE_STALE, NOTE_UNSOLVED, NOTE_COARSE = 0, 1, 2, 3, 4, 5
 # out_i: what classify_message found, for track_message and the loop
 SEC, NANOSEC, FRAME_END, RESULT_LENGTH, UNINFORMATIVE, POSE_USED, NOTE, ESTIMATE_LENGTH, EMPTY = range(9)
 OUT_I = 9
@@ -219,7 +219,7 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
             note = NOTE_UNSOLVED
         else:
             used = True
-            note = NOTE_USED
+            note = NOTE_COARSE if mode == POSE_COARSE_MODE else NOTE_USED
     # Estimator.in_plane
     v0 = _f64(data, start, scratch, scratch_bytes)
     v1 = _f64(data, start + 8, scratch, scratch_bytes)

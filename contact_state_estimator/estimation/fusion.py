@@ -33,6 +33,7 @@ from .tracking import NONE, Tracker, TrackingSettings
 NO_GEOMETRY = 'the task has no part geometry (explicit form): configuration not used'
 NO_POSE = 'no pose received: configuration not used'
 UNSOLVED = "the latest pose's configuration cell is still being solved: configuration not used"
+COARSE = "configuration from the latest pose's coarse cell (looser) while its own cell is being solved"
 #: The estimate's part of the note: '' while the estimate is in the sample's fused set.
 HELD = 'the estimate is held through a short run of samples that rule it out'
 NO_ESTIMATE = 'no situation is compatible: no estimate'
@@ -113,8 +114,8 @@ class Fusion:
         self.configuration = (ConfigurationTest(task.geometry, situations, settings.bounds)
                               if task.geometry is not None else None)
         self.tracker = Tracker(task, settings.tracking) if settings.tracking is not None else None
-        #: (flags or None while the pose's cell is unsolved, stamp) of the latest pose
-        self._latest: tuple[BoolArray | None, float] | None = None
+        #: (flags or None while the pose's cell is unsolved, stamp, whether the flags are the coarse cell's)
+        self._latest: tuple[BoolArray | None, float, bool] | None = None
         self._reset = False
         self.poses = 0   #: poses set so far
         self.stale = stale_note(settings.pose_timeout)
@@ -124,16 +125,19 @@ class Fusion:
         flags = self.configuration.compatible(pose) if self.configuration is not None else None
         self.set_pose_flags(flags, stamp)
 
-    def set_pose_flags(self, flags: BoolArray | None, stamp: float) -> None:
-        """A measured pose's configuration-compatible flags, already found (None: its cell is not solved yet)."""
+    def set_pose_flags(self, flags: BoolArray | None, stamp: float, coarse: bool = False) -> None:
+        """A measured pose's configuration-compatible flags, already found (None: its cell is not solved yet).
+
+        ``coarse``: the flags are its coarse cell's (looser, still sound), while its own cell is solved.
+        """
         if flags is not None:
             flags = np.ascontiguousarray(flags, dtype=np.bool_)   # (as the compiled sample step takes them)
-        self._latest = (flags, stamp)
+        self._latest = (flags, stamp, coarse and flags is not None)
         self.poses += 1
 
     @property
-    def latest_pose(self) -> tuple[BoolArray | None, float] | None:
-        """(configuration-compatible flags or None, stamp) of the latest pose, or None before the first."""
+    def latest_pose(self) -> tuple[BoolArray | None, float, bool] | None:
+        """(configuration-compatible flags or None, stamp, coarse) of the latest pose, or None before the first."""
         return self._latest
 
     def request_reset(self) -> None:
@@ -147,12 +151,12 @@ class Fusion:
             return None, NO_GEOMETRY
         if latest is None:
             return None, NO_POSE
-        flags, pose_stamp = latest
+        flags, pose_stamp, coarse = latest
         if not -self.settings.pose_timeout <= stamp - pose_stamp <= self.settings.pose_timeout:
             return None, self.stale
         if flags is None:
             return None, UNSOLVED
-        return flags, ''
+        return flags, COARSE if coarse else ''
 
     def update_one(self, compatible: BoolArray, stamp: float) -> tuple[BoolArray, bool, str, int, float]:
         """One sample, as :meth:`update` on one row, with fewer numpy calls (the node's single-sample path).

@@ -5,11 +5,14 @@ The configuration test solves one pose cell in tens of milliseconds
 pose path never solves: :meth:`CellSolver.look_up` answers from the cells
 already solved, and hands a cell not yet solved to a worker thread of its own,
 the latest request first (an older request is dropped when a newer one comes:
-by then the part has moved on).  Meanwhile the pose's samples are not filtered
-by configuration (the sound answer: every situation stays possible), and
-their note says the cell is being solved.  When the worker has solved a cell,
-``on_solved`` is called from the worker's thread, so that the latest pose can
-use it at once.
+by then the part has moved on).  Meanwhile the pose's samples use the answer
+of its coarse cell (:attr:`.ConfigurationTest.coarse`: looser, but sound for
+every pose in it) if that is solved, else no configuration at all (every
+situation stays possible); the note says which.  The worker solves the
+coarse cell first (one solve covers the next poses around), then the fine
+one, then, while nothing else is asked, the fine cells around it, nearest
+first.  Each time it has solved a cell it calls ``on_solved`` from its own
+thread, so that the latest pose can use it at once.
 
 Nothing here imports rclpy: the node's pose thread and the tests use it alike.
 """
@@ -23,8 +26,11 @@ from typing import Callable
 from ..geometry.cones import BoolArray
 from ..tasks.configuration import ConfigurationTest, PlanarPose
 
-#: What the worker calls when it has solved a cell: (the test, the pose that asked, its flags).
-Solved = Callable[[ConfigurationTest, PlanarPose, BoolArray], None]
+#: What the worker calls when it has solved a cell: (the test it solved for, a pose of the cell, its flags, and
+#: whether the cell was the coarse one).
+Solved = Callable[[ConfigurationTest, PlanarPose, BoolArray, bool], None]
+#: Most neighbouring cells solved ahead around the latest request.
+PREFETCH = 26
 
 
 class CellSolver:
@@ -46,12 +52,17 @@ class CellSolver:
         self._thread = threading.Thread(target=self._run, name='pose cells', daemon=True)
         self._thread.start()
 
-    def look_up(self, test: ConfigurationTest, pose: PlanarPose) -> BoolArray | None:
-        """The pose's flags if its cell is solved; else None, and the cell is asked of the worker."""
+    def look_up(self, test: ConfigurationTest, pose: PlanarPose) -> tuple[BoolArray | None, bool]:
+        """(the pose's flags, whether they are its coarse cell's).
+
+        Its own cell's flags if solved; else the cell is asked of the worker, and the coarse cell's flags
+        are given if that is solved, else None.
+        """
         flags = test.cached(pose)
-        if flags is None:
-            self.request(test, pose)
-        return flags
+        if flags is not None:
+            return flags, False
+        self.request(test, pose)
+        return test.coarse.cached(pose), True
 
     def request(self, test: ConfigurationTest, pose: PlanarPose) -> None:
         """Ask the worker to solve the cell of ``pose`` (replacing any request it has not taken yet)."""
@@ -67,30 +78,53 @@ class CellSolver:
         """Whether a request waits or is being solved."""
         return self._pending is not None or self._solving
 
+    def _take(self) -> tuple[ConfigurationTest, PlanarPose] | None:
+        """The newest request, waiting for one; None when stopping."""
+        with self._wake:
+            while self._pending is None and not self._stopping:
+                self._wake.wait()
+            if self._stopping:
+                return None
+            request, self._pending = self._pending, None
+            self._solving = True
+            return request
+
     def _run(self) -> None:
         while True:
-            with self._wake:
-                while self._pending is None and not self._stopping:
-                    self._wake.wait()
-                if self._stopping:
-                    return
-                test, pose = self._pending   # type: ignore[misc]
-                self._pending = None
-                self._solving = True
+            request = self._take()
+            if request is None:
+                return
+            test, pose = request
             try:
-                start = time.perf_counter()
-                flags = test.compatible(pose)   # (a cell solved meanwhile is a look-up)
-                spent = time.perf_counter() - start
-                self.solved += 1
-                self.seconds += spent
-                self.longest = max(self.longest, spent)
-                if self._on_solved is not None and not self._stopping:
-                    self._on_solved(test, pose, flags)
+                ahead = [(test.coarse, pose, True), (test, pose, False)]
+                ahead += [(test, near, False) for near in test.neighbours(pose)[:PREFETCH]]
+                for grid, where, coarse in ahead:
+                    if self._pending is not None or self._stopping:
+                        break   # a newer pose: it goes first
+                    if grid.cached(where) is not None:
+                        continue
+                    start = time.perf_counter()
+                    flags = grid.compatible(where)
+                    spent = time.perf_counter() - start
+                    self.solved += 1
+                    self.seconds += spent
+                    self.longest = max(self.longest, spent)
+                    if self._on_solved is not None and not self._stopping:
+                        self._on_solved(test, where, flags, coarse)
             except Exception as exc:  # noqa: BLE001 - the worker outlives any one cell
                 if self._on_error is not None:
                     self._on_error(exc)
             finally:
                 self._solving = False
+
+    def wait_for(self, test: ConfigurationTest, pose: PlanarPose, timeout: float) -> bool:
+        """Wait until ``pose``'s own cell is solved (tests); True if so within ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while test.cached(pose) is None:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.002)
+        return True
 
     def wait_idle(self, timeout: float) -> bool:
         """Wait until nothing is pending or being solved (tests); True if so within ``timeout`` s."""

@@ -68,7 +68,7 @@ UNDERFLOW = 1e-300
 #: rounding, and rounding must not choose between them (nor make the estimate flicker between them).
 TIE = 1e-9
 #: Samples in a row that the estimate may spend outside the samples' fused sets (a run of outliers).
-OUTLIER_RUN = 3
+OUTLIER_RUN = 2
 #: The weight of a move that both breaks and makes contacts, against one that only breaks or only makes.
 SIDEWAYS = 0.1
 #: The estimate once nothing has been compatible for more than OUTLIER_RUN samples in a row.

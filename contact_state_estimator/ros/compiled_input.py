@@ -163,8 +163,9 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
           notes: np.ndarray, note_starts: np.ndarray, scratch: np.ndarray, scratch_bytes: np.ndarray,
           compatible: np.ndarray, fused: np.ndarray, result: np.ndarray, estimate: np.ndarray,
           out_i: np.ndarray, belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
-          rate: np.ndarray, prior: np.ndarray, state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray, run_f: np.ndarray, run_i: np.ndarray,
-          key: np.ndarray, held_result: np.ndarray, held_estimate: np.ndarray) -> int:
+          rate: np.ndarray, prior: np.ndarray, state_f: np.ndarray, state_i: np.ndarray, data: np.ndarray,
+          run_f: np.ndarray, run_i: np.ndarray, key: np.ndarray, held_result: np.ndarray,
+          held_estimate: np.ndarray) -> int:
     """Serve the subscription until a reason to return (CHANGED, DUE, IDLE, FALLBACK, ERROR); compiled only.
 
     The handles are rcl pointers (rclpy's ``.pointer``).  ``message`` is an

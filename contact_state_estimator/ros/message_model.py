@@ -21,7 +21,7 @@ import numpy as np
 
 from ..compiled import message_path as mp
 from ..estimation.estimator import Estimator
-from ..estimation.fusion import ESTIMATE_NOTES, NO_GEOMETRY, NO_POSE, UNSOLVED, Fusion, joined
+from ..estimation.fusion import COARSE, ESTIMATE_NOTES, NO_GEOMETRY, NO_POSE, UNSOLVED, Fusion, joined
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import ON_CHANGE
 from ..estimation.tracking import MAX_STEP, MIN_EVIDENCE_STEP, OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
@@ -81,7 +81,7 @@ class MessageModel:
         self._pose_lock = threading.Lock()   #: one writer at a time (the pose thread, its worker, load)
         self.task = np.frombuffer(_string(config.task.name), dtype=np.uint8).copy()
         self.names, self.starts = _chunks(list(estimator.names))
-        pose_notes = ['', NO_GEOMETRY, NO_POSE, fusion.stale, UNSOLVED]   # (the order of mp.NOTE_*)
+        pose_notes = ['', NO_GEOMETRY, NO_POSE, fusion.stale, UNSOLVED, COARSE]   # (the order of mp.NOTE_*)
         self.notes, self.note_starts = _chunks([joined(note, k) for note in pose_notes
                                                 for k in range(len(ESTIMATE_NOTES))])
         if tracker is not None:
@@ -195,13 +195,13 @@ class MessageModel:
             elif latest is None:
                 self.pose_i[slot] = mp.NO_POSE_MODE
             else:
-                flags, stamp = latest
+                flags, stamp, coarse = latest
                 self.pose_f[slot] = stamp
                 if flags is None:
                     self.pose_i[slot] = mp.POSE_NO_FLAGS_MODE
                 else:
                     self.pose[slot] = flags
-                    self.pose_i[slot] = mp.POSE_FLAGS_MODE
+                    self.pose_i[slot] = mp.POSE_COARSE_MODE if coarse else mp.POSE_FLAGS_MODE
             self.pose_i[mp.ACTIVE] += 1
 
     def _load_run(self, held: Held, held_estimate: Held, tracking: bool) -> bool:

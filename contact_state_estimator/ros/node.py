@@ -724,13 +724,14 @@ class ContactStateEstimatorNode(Node):
             belief = snapshot.fusion.tracker.belief   # type: ignore[union-attr]
 
         def estimated() -> bytes:
-            return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, probability_of(estimate, belief), belief,
-                                                    time_in, fused, used, note)
+            return snapshot.estimates.encode_prefix(sec, nanosec, frame, estimate, probability_of(estimate, belief),
+                                                    belief, time_in, fused, used, note)
         if snapshot.every_sample:
             if tracking and self._to_estimate:
                 self._send_estimate(estimated(), 1)
             return
-        key = s.key + fused.tobytes() + estimate.to_bytes(4, 'little', signed=True) if tracking else s.key   # choose()'s key
+        key = (s.key + fused.tobytes() + estimate.to_bytes(4, 'little', signed=True)   # choose()'s key
+               if tracking else s.key)
         emissions = snapshot.policy.step(key, time.monotonic())
         if not emissions:   # on_change, the run goes on: this input is its result so far
             if snapshot.policy.pending:

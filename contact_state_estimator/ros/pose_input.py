@@ -81,22 +81,28 @@ class PoseInput:
             return
         stamp = sec + nanosec * 1e-9
         test = snapshot.fusion.configuration
-        flags = self.cells.look_up(test, pose) if test is not None else None
+        flags, coarse = self.cells.look_up(test, pose) if test is not None else (None, False)
         self._latest = (test, pose, stamp)
-        self._publish(snapshot, flags, stamp)
+        self._publish(snapshot, flags, stamp, coarse)
         self._stats.record_pose(time.perf_counter() - start)
 
-    def _publish(self, snapshot: Any, flags: BoolArray | None, stamp: float) -> None:
+    def _publish(self, snapshot: Any, flags: BoolArray | None, stamp: float, coarse: bool) -> None:
         with self._lock:
-            snapshot.fusion.set_pose_flags(flags, stamp)
+            snapshot.fusion.set_pose_flags(flags, stamp, coarse)
             if snapshot.model is not None:
                 snapshot.model.write_pose()
 
-    def _on_solved(self, test: ConfigurationTest, pose: PlanarPose, flags: BoolArray) -> None:
-        """The worker solved a cell: if the latest pose is in it, its samples use it from now on."""
+    def _on_solved(self, test: ConfigurationTest, pose: PlanarPose, flags: BoolArray, coarse: bool) -> None:
+        """The worker solved a cell: if the latest pose is in it, its samples use it from now on.
+
+        A coarse cell is used only while the pose's own cell is not solved.
+        """
         latest = self._latest
-        if latest is None or latest[0] is not test or test.cell_of(latest[1]) != test.cell_of(pose):
+        if latest is None or latest[0] is not test:
+            return
+        grid = test.coarse if coarse else test
+        if grid.cell_of(latest[1]) != grid.cell_of(pose) or (coarse and test.cached(latest[1]) is not None):
             return
         snapshot = self._snapshot()
         if snapshot.fusion.configuration is test:
-            self._publish(snapshot, flags, latest[2])
+            self._publish(snapshot, flags, latest[2], coarse)

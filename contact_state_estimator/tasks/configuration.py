@@ -21,7 +21,10 @@ so a situation that can hold is never excluded.
 
 Poses are tested per cell of a grid (as wide as the error bound), with the
 bounds widened by half a cell, and the results cached: while the part rests
-or moves slowly, the test costs a dictionary look-up.
+or moves slowly, the test costs a dictionary look-up.  A coarser grid
+(:data:`COARSE` times wider) gives a looser but still sound answer for every
+pose of its larger cells: the node uses it while a pose's own cell is being
+solved.
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ CACHE_CELLS = 4096
 CELL_FRACTION = 1.0
 #: Smallest cell, m and rad (a zero bound still gets a finite grid).
 MIN_CELL = 1e-5
+#: The coarse grid's cells are this many times wider (per axis) than the fine ones.
+COARSE = 3.0
 
 
 @dataclass(frozen=True)
@@ -153,19 +158,44 @@ def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], p
 class ConfigurationTest:
     """The configuration-compatible situations of a task at measured poses, cached per pose cell."""
 
-    def __init__(self, geometry: TaskGeometry, situations: Sequence[Sequence[str]], bounds: PoseBounds) -> None:
+    def __init__(self, geometry: TaskGeometry, situations: Sequence[Sequence[str]], bounds: PoseBounds,
+                 cell: tuple[float, float] | None = None) -> None:
+        """The test for measurements within ``bounds``; cells (m, rad) as wide as the bounds unless given."""
         self.geometry = geometry
         self.situations = [tuple(s) for s in situations]
         self.bounds = bounds
-        self.cell = (max(bounds.position * CELL_FRACTION, MIN_CELL), max(bounds.orientation * CELL_FRACTION,
-                                                                          MIN_CELL))
+        self.cell = cell or (max(bounds.position * CELL_FRACTION, MIN_CELL),
+                             max(bounds.orientation * CELL_FRACTION, MIN_CELL))
         # Any pose of a cell is within half a cell diagonal of its centre.
         self._cell_bounds = PoseBounds(bounds.position + self.cell[0] * math.sqrt(0.5),
                                        bounds.orientation + self.cell[1] * 0.5)
         self._cache: OrderedDict[tuple[int, int, int], BoolArray] = OrderedDict()
         self._lock = threading.Lock()   #: the cache is changed by one thread at a time (a look-up needs no lock)
         self.solved = 0   #: cells solved so far (the rest were cache hits)
+        self._coarse: ConfigurationTest | None = None
 
+    @property
+    def coarse(self) -> ConfigurationTest:
+        """The same test on a grid :data:`COARSE` times wider: looser answers, each sound for its whole cell."""
+        if self._coarse is None:
+            self._coarse = ConfigurationTest(self.geometry, self.situations, self.bounds,
+                                             (COARSE * self.cell[0], COARSE * self.cell[1]))
+        return self._coarse
+
+    def neighbours(self, pose: PlanarPose) -> list[PlanarPose]:
+        """The centres of the 26 cells around ``pose``'s, nearest first (what the pose may move into next)."""
+        q, r = self.cell
+        key = self.cell_of(pose)
+        out = []
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for dt in (-1, 0, 1):
+                    if dx or dy or dt:
+                        centre = PlanarPose((key[0] + dx) * q, (key[1] + dy) * q, (key[2] + dt) * r)
+                        distance = ((centre.x - pose.x) / q) ** 2 + ((centre.y - pose.y) / q) ** 2 + \
+                            ((centre.yaw - pose.yaw) / r) ** 2
+                        out.append((distance, centre))
+        return [c for _, c in sorted(out, key=lambda item: item[0])]
     def cell_of(self, pose: PlanarPose) -> tuple[int, int, int]:
         """The grid cell of ``pose``."""
         q, r = self.cell

@@ -24,7 +24,7 @@ from ros_helpers import with_unset_padding
 from contact_state_estimator import compiled, load_task
 from contact_state_estimator.compiled import message_path as mp
 from contact_state_estimator.estimation.estimator import OK, Estimator, build_config
-from contact_state_estimator.estimation.fusion import NO_GEOMETRY, NO_POSE, Fusion, FusionSettings
+from contact_state_estimator.estimation.fusion import Fusion, FusionSettings
 from contact_state_estimator.estimation.output import OutputPolicy
 from contact_state_estimator.estimation.parameters import EVERY_SAMPLE, ON_CHANGE
 from contact_state_estimator.estimation.tracking import TrackingSettings, probability_of

@@ -16,6 +16,13 @@ from contact_state_estimator.tasks.synthetic import labelled_samples
 pytestmark = pytest.mark.skipif(compiled_input.loaded().serve is None, reason=compiled_input.loaded().status)
 
 
+
+def wait_cell(node, timeout: float = 20.0) -> bool:
+    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
+    test, pose, _ = node._poses._latest
+    return node._poses.cells.wait_for(test, pose, timeout)
+
+
 def _fields(msg):
     """Every field of a ContactSituations or ContactEstimate, comparable."""
     out = {}
@@ -148,7 +155,7 @@ def test_a_parameter_set_a_pose_and_a_reset_reach_the_loop_at_once(ros):
     # a pose: once its cell is solved (on the worker), the next estimate is fused with it, with no poke
     generation = int(node._input.generation[0])
     probe.pose_pub.publish(pose_msg(0.0, 0.0, 0.0, sec=11, nanosec=500_000_000))
-    assert probe.spin_until(lambda: node.stats.poses >= 1, 5.0) and node._poses.cells.wait_idle(10.0)
+    assert probe.spin_until(lambda: node.stats.poses >= 1, 5.0) and wait_cell(node)
     assert int(node._input.generation[0]) == generation   # the loop was not made to return
     count = len(probe.estimates)
     send(node, probe, [wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=11, nanosec=600_000_000)])

@@ -18,6 +18,13 @@ EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': 
 T0 = 1000
 
 
+
+def wait_cell(node, timeout: float = 20.0) -> bool:
+    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
+    test, pose, _ = node._poses._latest
+    return node._poses.cells.wait_for(test, pose, timeout)
+
+
 def stamp(t: float) -> tuple[int, int]:
     ns = round((T0 + t) * 1e9)
     return ns // 10**9, ns % 10**9
@@ -33,7 +40,7 @@ def feed(node, probe, seq, until: int | None = None):
             seen = node.stats.poses
             probe.pose_pub.publish(pose_msg(x, y, yaw, *stamp(float(seq.pose_stamps[pose_k]))))
             assert probe.spin_until(lambda seen=seen: node.stats.poses > seen), 'pose not taken'
-            assert node._poses.cells.wait_idle(10.0), 'cell not solved'   # (as the pose's samples would wait)
+            assert wait_cell(node), 'cell not solved'   # (as the pose's samples would wait)
             pose_k += 1
         fx, fy, tau = seq.wrenches[k]
         send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(float(seq.stamps[k])))])
@@ -77,7 +84,7 @@ def test_an_old_pose_is_not_used_and_the_note_says_why(ros):
     assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
     seen = node.stats.poses
     probe.pose_pub.publish(pose_msg(0.03, 0.03, 0.3, *stamp(0.0)))   # far from everything: only free
-    assert probe.spin_until(lambda: node.stats.poses > seen) and node._poses.cells.wait_idle(10.0)
+    assert probe.spin_until(lambda: node.stats.poses > seen) and wait_cell(node)
     push = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])
     send(node, probe, [wrench_msg(*push, 'block', *stamp(0.01)), wrench_msg(*push, 'block', *stamp(0.2))])
     assert probe.spin_until(lambda: len(probe.estimates) >= 2)
