@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import time
 
 import numpy as np
-from physical_sequences import EPS, TASK_FILES, Generator, Sequence
+from physical_sequences import EPS, TASK_FILES, Generator, Sequence, Settings
 
 from contact_state_estimator import load_task
 from contact_state_estimator.estimation.fusion import FusionSettings
@@ -153,10 +153,10 @@ def section_tracking(quick: bool) -> list[str]:
              '"rule share" is the share of samples where it is; flicker is estimate changes over true changes; '
              'delay is from a true change to the first sample that names it; a missed change is never named in its '
              f'segment ("decisive": into a situation decisive for {DECISIVE_SPAN * 1e3:.0f} ms or more).', '']
-    costs: dict[str, list[float]] = {}
-    for name in TASK_FILES:
+    costs: dict[str, tuple[float, float]] = {}
+    for name in (['block_on_slope'] if quick else TASK_FILES):   # (a quick run: the smallest task, one seed)
         task = load_task(TASK_FILES[name])
-        generator = Generator(name)
+        generator = Generator(name, Settings(segments=6) if quick else None)
         start = time.perf_counter()
         sequences = [generator.generate(100 + s) for s in seeds]
         made = time.perf_counter() - start

@@ -20,7 +20,7 @@ EXPECTED = {
     'batch': ('## 2. Batch',),
     'scaling': ('## 3. Scaling',),
     'derivation': ('## 6. Geometric derivation', '| per_situation |'),
-    'tracking': ('## 7. The current situation', '| fused filter |'),
+    'tracking': ('## 7. The current situation', '| filter |', '| rule |', '### Cost of one tracker step'),
 }
 
 
