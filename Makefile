@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 MSGS   := $(wildcard contact_state_msgs/msg/*.msg contact_state_msgs/srv/*.srv) \
           contact_state_msgs/CMakeLists.txt contact_state_msgs/package.xml scripts/build_interfaces.py
 
-.PHONY: demo test lint bench venv clean
+.PHONY: demo test lint bench bench-long venv clean
 
 venv: $(STAMP)
 
@@ -30,8 +30,12 @@ PYTEST_WORKERS ?= auto
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup
 
+# Every section with short runs (about 15 minutes on two cores); bench-long: full counts and the soaks (~2 h).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
+
+bench-long: $(STAMP)
+	$(BIN)/python benchmarks/bench.py --long
 
 lint: $(STAMP)
 	$(BIN)/ruff check contact_state_estimator test setup.py docs benchmarks scripts

@@ -1,9 +1,11 @@
 """Classification benchmarks: prints a markdown table and writes benchmarks/results/latest.md.
 
-Run with ``make bench`` (or ``.venv/bin/python benchmarks/bench.py [--quick] [--no-node]``).
-Every figure is a median and a 99th percentile over N timed calls.
-Candidates and baselines of a section run in the same process, interleaved
-round by round.
+``make bench`` (``benchmarks/bench.py``): every section, with short runs (about 15 minutes on two cores).
+``make bench-long`` (``--long``): the same with the full counts, durations and repeats, and the soaks
+(10 minutes of RSS, the parameter storm): about two hours.  ``--quick`` is the test suite's smoke run
+(not for figures).  Every figure is a median and a 99th percentile over N timed calls; candidates and
+baselines of a section run in the same process, interleaved round by round, so ratios are measured
+side by side in one run.
 """
 
 from __future__ import annotations
@@ -31,6 +33,17 @@ from contact_state_estimator.tasks.synthetic import random_contact, random_wrenc
 CORNER = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 EPS = np.array([0.0625, 0.0625, 0.0007])
 RESULTS = ROOT / 'benchmarks' / 'results' / 'latest.md'
+
+
+class Level:
+    """How long the library sections run: the default (``make bench``) or ``--long`` (``make bench-long``)."""
+
+    long = False
+
+    @classmethod
+    def pick(cls, default: float, long: float) -> int:
+        """The count for the default run, or for the long one."""
+        return int(long if cls.long else default)
 
 
 def machine() -> list[str]:
@@ -114,7 +127,7 @@ def section_single(quick: bool) -> list[str]:
              'random, 200 situations': random_200(rng)}
     lines = ['## 1. One sample: `Task.classify`', '',
              '| task / engine | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
-    calls = 60 if quick else 3000
+    calls = 60 if quick else Level.pick(800, 3000)
     for label, task in tasks.items():
         w = random_wrenches(rng, task, EPS, 1)[0]
         results = interleaved({
@@ -136,7 +149,7 @@ def section_single(quick: bool) -> list[str]:
         'corner: separating_axis': lambda: corner.classify(next_sample(), EPS),
         'corner: naive shapely (U\' and G\' rebuilt per sample)': lambda: naive.classify(next_sample(), EPS),
         'corner: LP (scipy linprog per situation)': lambda: lp_classify(corner, next_sample(), EPS),
-    }, 4 if quick else 40, rounds=2)
+    }, 4 if quick else Level.pick(16, 40), rounds=2)
     lines += ['', 'Baselines, same samples, interleaved:', '',
               '| corner task | median | p99 | N | ratio to separating axis |', '|---|---|---|---|---|']
     lines += time_rows(base, 'corner: separating_axis')
@@ -148,13 +161,13 @@ def section_batch(quick: bool) -> list[str]:
     rng = np.random.default_rng(2)
     lines = ['## 2. Batch: `Task.classify_batch` on the corner task', '',
              '| N | engine | median samples/s | p99 time per batch | runs |', '|---|---|---|---|---|']
-    sizes = [1000, 10000] if quick else [1000, 10000, 100000, 1000000]
+    sizes = [1000, 10000] if quick else [1000, 10000, 100000] + ([1000000] if Level.long else [])
     for n in sizes:
         wrenches = random_wrenches(rng, corner, EPS, min(n, 20000))
         wrenches = np.resize(wrenches, (n, 3))
-        runs = 3 if n >= 1000000 or quick else 7
+        runs = 3 if n >= 1000000 or quick else Level.pick(5, 7)
         engines = {'separating_axis': lambda w=wrenches: corner.classify_batch(w, EPS)}
-        if n <= (10000 if quick else 100000):
+        if n <= (10000 if quick or not Level.long else 100000):
             engines['paper'] = lambda w=wrenches: corner.classify_batch(w, EPS, engine='paper')
         results = interleaved(engines, runs, rounds=runs)
         for name, t in results.items():
@@ -171,7 +184,7 @@ def section_scaling(quick: bool) -> list[str]:
              'shared subsets are re-tested.', '',
              '| situations | separating_axis | paper, vectorised | lazy, shared memo | lazy, no memo | memo gain |',
              '|---|---|---|---|---|---|']
-    calls = 15 if quick else 600
+    calls = 15 if quick else Level.pick(150, 600)
     for count in (1, 10, 50, 100, 200):
         task = Task('prefix', big.contacts, big.situations[:count])
         w = random_wrenches(rng, task, EPS, 1)[0]
@@ -222,11 +235,12 @@ def section_derivation(quick: bool) -> list[str]:
     unposed = []   # situations for which the sampler found no joint pose (seldom, and only in a quick run)
     for situation in tasks['per_situation'].situations:
         members = list(situation.contacts)
-        poses = model.poses(members, rng, attempts=8 if quick else 80) if members else [(0.0, np.zeros(2))]
+        attempts = 8 if quick else Level.pick(30, 80)
+        poses = model.poses(members, rng, attempts=attempts) if members else [(0.0, np.zeros(2))]
         if not poses:
             unposed.append(situation.name)
             continue
-        for k in range(4 if quick else 60):
+        for k in range(4 if quick else Level.pick(30, 60)):
             theta, delta = poses[k % len(poses)]
             w = model.wrench(members, theta, delta, rng) if members else np.zeros(3)
             samples.append((situation.name, w + rng.uniform(-1, 1, 3) * eps))
@@ -261,26 +275,38 @@ SECTIONS: dict[str, Callable[[], Callable[[bool], list[str]]]] = {
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='fewer calls (a smoke run, not for figures)')
+    parser.add_argument('--long', action='store_true',
+                        help='full counts, durations and repeats, and the soaks (RSS over 10 minutes, the parameter '
+                             'storm): make bench-long')
     parser.add_argument('--sections', nargs='+', choices=list(SECTIONS), default=list(SECTIONS),
                         help='the library sections to run (default: all)')
     parser.add_argument('--no-node', action='store_true', help='skip the node benchmark')
-    parser.add_argument('--node-duration', type=float, default=30.0, help='seconds per node run')
-    parser.add_argument('--node-repeats', type=int, default=3, help='runs per node case')
-    from node_bench import CASES
-    parser.add_argument('--node-cases', nargs='+', default=list(CASES), choices=CASES,
-                        help='node cases (see benchmarks/node_bench.py)')
-    parser.add_argument('--long', type=float, default=600.0, help='seconds of the node RSS run')
+    parser.add_argument('--node-duration', type=float, default=None,
+                        help='seconds per node run (default 5, or 30 with --long)')
+    parser.add_argument('--node-repeats', type=int, default=None, help='runs per node case (default 1, or 3 with --long)')
+    from node_bench import CASES, LONG_CASES, Harness
+    parser.add_argument('--node-cases', nargs='+', default=None, choices=CASES,
+                        help='node cases (see benchmarks/node_bench.py; default all but the soaks, '
+                             f'{", ".join(LONG_CASES)}, which --long adds)')
+    parser.add_argument('--rss-seconds', type=float, default=600.0, help='seconds of the node RSS run (--long)')
     parser.add_argument('--output', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    lines = ['# contact_state_estimator benchmark', '', *machine(), '']
+    Level.long = args.long
+    duration = args.node_duration if args.node_duration is not None else (30.0 if args.long else 5.0)
+    repeats = args.node_repeats if args.node_repeats is not None else (3 if args.long else 1)
+    cases = args.node_cases or [c for c in CASES if args.long or c not in LONG_CASES]
+    if not args.long:   # short runs: the harness's waits too (no figure depends on them)
+        Harness.warm_up_period, Harness.idle, Harness.settle = 0.03, 2.0, 0.3
+    lines = ['# contact_state_estimator benchmark', '', *machine(),
+             f'- run: {"make bench-long (--long)" if args.long else "make bench"}; node runs of {duration:g} s, '
+             f'{repeats} a case', '']
     for name in args.sections:
         section = SECTIONS[name]()
         lines += section(args.quick) + ['']
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:
         from node_bench import section_node
-        lines += section_node(args.node_duration, repeats=args.node_repeats, cases=tuple(args.node_cases),
-                              long=args.long) + ['']
+        lines += section_node(duration, repeats=repeats, cases=tuple(cases), long=args.rss_seconds) + ['']
     text = '\n'.join(lines)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding='utf-8')

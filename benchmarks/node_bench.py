@@ -57,6 +57,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import itertools
+import math
 import os
 from pathlib import Path
 import signal
@@ -82,7 +83,9 @@ from contact_state_estimator.ros.fastdds_profile import OPT_OUT_ENV, PROFILES_EN
 ROOT = Path(__file__).resolve().parents[1]
 #: Every case, in the order ``make bench`` runs them (``--cases``; bench.py's ``--node-cases``).
 CASES = ('rate', 'coalesce', 'on_change', 'params', 'fastdds', 'c_echo', 'peers', 'wakeup', 'compiled', 'first',
-         'rss')
+         'poses', 'rss')
+#: The soaks: only in ``make bench-long`` (the parameter storm, and RSS over 10 minutes).
+LONG_CASES = ('params', 'rss')
 PARAMS = ROOT / 'config' / 'params' / 'block_in_corner_mini45.yaml'
 TASK = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 WARM_UP = 2**31 - 1       #: header sec of the warm-up inputs (left out of the figures)
@@ -132,7 +135,8 @@ def _proc_stats(pid: int) -> tuple[float, float]:
 
 
 #: How the node's threads are grouped in the per-thread figures, by their OS name (``comm``).
-THREAD_ROLES = (('in /', 'input'), ('dds.ev', 'dds events'), ('dds.shm', 'dds shm'), ('dds.udp', 'dds udp'))
+THREAD_ROLES = (('in /', 'input'), ('pose input', 'pose'), ('pose cells', 'cells'), ('dds.ev', 'dds events'),
+                ('dds.shm', 'dds shm'), ('dds.udp', 'dds udp'))
 
 
 def _thread_cpu(pid: int) -> dict[str, float]:
@@ -563,6 +567,46 @@ def set_params(duration: float, rate: float) -> int:
     return 0
 
 
+def get_params(duration: float, rate: float) -> int:
+    """Parameter-query process: get_parameters on the node at ``rate`` Hz; prints each answer's seconds (JSON)."""
+    import json
+
+    from rcl_interfaces.srv import GetParameters
+    import rclpy
+
+    rclpy.init()
+    node = rclpy.create_node('node_bench_queries')
+    client = node.create_client(GetParameters, '/contact_state_estimator/get_parameters')
+    client.wait_for_service(timeout_sec=30)
+    end = time.monotonic() + duration
+    answers: list[float] = []
+    while time.monotonic() < end:
+        begun = time.monotonic()
+        future = client.call_async(GetParameters.Request(names=['epsilon.fx', 'task_file']))
+        rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+        answers.append(time.monotonic() - begun if future.done() else 10.0)
+        time.sleep(max(0.0, 1.0 / rate - (time.monotonic() - begun)))
+    print(json.dumps(answers))
+    rclpy.try_shutdown()
+    return 0
+
+
+#: The pose stream of the pose cases: the corner's drawn (seated) pose, or moving about it (m, rad).
+POSE_MOTION = (0.002, 0.02)
+
+
+def _pose_templates(n: int, moving: bool) -> list[bytes]:
+    """Serialized PoseStamped rows (stamps written in at send time): still at the drawn pose, or moving."""
+    from contact_state_estimator.io.cdr import encode_pose
+    out = []
+    for k in range(n):
+        phase = 2 * math.pi * k / n
+        x, y, yaw = ((POSE_MOTION[0] * math.sin(phase), POSE_MOTION[0] * math.sin(2 * phase),
+                      POSE_MOTION[1] * math.sin(3 * phase)) if moving else (0.0, 0.0, 0.0))
+        out.append(encode_pose(0, 0, 'corner', (x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))))
+    return out
+
+
 def _wrenches(n: int, seed: int = 0, steady: bool = False) -> np.ndarray:
     """Pushes into the corner.  Default: a new random push every sample (the set changes often).
     ``steady``: four pushes held for 700 samples each (100 ms at 7 kHz), with noise inside epsilon,
@@ -582,7 +626,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              coalesce: float = 0.0, tracking: bool = True, estimates: bool = True,
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
              compiled: bool = True, lean: bool = True, receiver: str = 'python',
-             publisher: str = 'python', echo_estimates: bool = False, compiled_input: bool = True) -> dict[str, Any]:
+             publisher: str = 'python', echo_estimates: bool = False, compiled_input: bool = True,
+             pose_rate: float = 0.0, moving: bool = False, query_rate: float = 0.0) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo', 'c_echo' or 'numba_echo' (the compiled loop's rcl calls alone); ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).  The echoes
     publish one result per input; with ``echo_estimates`` also a pre-serialized estimate on contact_estimate
@@ -615,13 +660,18 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
     ``publisher`` 'c': the inputs are sent by ``benchmarks/c_publisher.c`` (rcl, no Python: a driver as a C++
     one would be; the same pre-serialized rows and pacing) instead of this process (which still sends the
     warm-ups and reads the node's diagnostics); not with ``rss_every``.
+
+    ``pose_rate`` > 0: this process also publishes a pose stream on ``pose`` at that rate (pre-serialized, the
+    stamp written in at send time): the drawn pose, or with ``moving`` a motion of ``POSE_MOTION`` about it.
+    ``query_rate`` > 0: a third process calls the node's get_parameters at that rate; the result's
+    ``queries`` are the answers' seconds.
     """
     for name, value in (('receiver', receiver), ('publisher', publisher)):
         if value not in ('python', 'c'):
             raise ValueError(f"{name} must be 'python' or 'c', not {value!r}")
     if publisher == 'c' and rss_every:
         raise ValueError("rss_every needs publisher='python' (it samples the node's RSS while it publishes)")
-    from geometry_msgs.msg import WrenchStamped
+    from geometry_msgs.msg import PoseStamped, WrenchStamped
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
@@ -671,7 +721,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         receiver_proc = subprocess.Popen([sys.executable, __file__, '--receive', str(out), '--idle', str(Harness.idle)]
                                          + (['--estimates'] if estimates else []) + ([] if lean else ['--online']),
                                          env=env)
-    setter = None
+    setter = querier = None
     rss: list[float] = []
     rows = _wrenches(2800 if steady else 1000, steady=steady)
     templates = [serialize_message(wrench_msg([f[0], f[1], 0.0], [0.0, 0.0, f[2]], 'block')) for f in rows]
@@ -710,6 +760,14 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
             setter = subprocess.Popen([sys.executable, __file__, '--set-params', str(duration), str(params_rate)],
                                       env=env, stdout=subprocess.PIPE, text=True)
             time.sleep(1.0)
+        if query_rate:
+            querier = subprocess.Popen([sys.executable, __file__, '--get-params', str(duration), str(query_rate)],
+                                       env=env, stdout=subprocess.PIPE, text=True)
+            time.sleep(1.0)
+        pose_pub = (node.create_publisher(PoseStamped, 'pose', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+                    if pose_rate else None)
+        poses = _pose_templates(1000, moving) if pose_rate else []
+        poses_sent = 0
         if driver is not None and driver.stdout is not None and driver.stdout.readline().strip() != 'ready':
             raise RuntimeError(f'the C publisher did not start (exit {driver.poll()})')
         cpu0, rss0 = _proc_stats(node_proc.pid)
@@ -731,6 +789,13 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         while sent < total:
             # Catch-up pacing: publish whatever is due, then sleep 0.2 ms (no busy wait).
             due = min(total, int((time.perf_counter() - start) * rate) + 1)
+            if pose_pub is not None:
+                pose_due = int((time.perf_counter() - start) * pose_rate) + 1
+                while poses_sent < pose_due:
+                    now = time.time_ns()
+                    template = poses[poses_sent % len(poses)]
+                    pose_pub.publish(template[:4] + struct.pack('<iI', now // 10**9, now % 10**9) + template[12:])
+                    poses_sent += 1
             while sent < due:
                 now = time.time_ns()
                 if lean:   # the serialized row with this stamp (bytes 4-12: header.stamp after the encapsulation)
@@ -772,7 +837,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                 driver.wait()
         # Every child ends here, whatever went wrong above (a receiver that never goes idle, for example one
         # that hears another run's node in the same domain, is killed rather than left running).
-        stuck = [name for name, proc in (('receiver', receiver_proc), ('parameter setter', setter))
+        stuck = [name for name, proc in (('receiver', receiver_proc), ('parameter setter', setter),
+                                          ('parameter querier', querier))
                  if proc is not None and not _ended(proc, 120)]
         node_proc.send_signal(signal.SIGINT)
         _ended(node_proc, 10)
@@ -816,6 +882,11 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:
         result['param_sets'] = int((setter.stdout.read() if setter.stdout else '0').strip() or 0)
+    result['queries'] = []
+    if querier is not None:
+        import json
+        result['queries'] = json.loads((querier.stdout.read() if querier.stdout else '[]').strip() or '[]')
+    result['poses_sent'] = poses_sent if pose_rate else 0
     return result
 
 
@@ -1261,6 +1332,84 @@ HEADER = ['| process | rate (achieved) | sent | results | inputs accounted | dro
           '|---|---|---|---|---|---|---|---|---|---|---|---|']
 
 
+def _p99(values: list[float]) -> str:
+    return f'{np.percentile(values, 99) * 1e3:.1f} ms' if values else ''
+
+
+def pose_costs() -> list[str]:
+    """In process: the pose path's look-up in a solved cell, and cold cells on the corner and the peg."""
+    from contact_state_estimator import load_task
+    from contact_state_estimator.estimation.pose_cells import CellSolver
+    from contact_state_estimator.estimation.poses import planar_pose
+    from contact_state_estimator.io.cdr import decode_pose, encode_pose
+    from contact_state_estimator.tasks.configuration import ConfigurationTest, PlanarPose, PoseBounds
+
+    rows = []
+    rng = np.random.default_rng(3)
+    for name in ('block_in_corner', 'peg_in_hole'):
+        task = load_task(ROOT / 'config' / 'tasks' / f'{name}.yaml')
+        test = ConfigurationTest(task.geometry, [s.contacts for s in task.situations], PoseBounds(0.001, 0.01))
+        cold = []
+        for _ in range(25):
+            pose = PlanarPose(*rng.uniform(-0.004, 0.004, 2), float(rng.uniform(-0.04, 0.04)))
+            if test.cached(pose) is not None:
+                continue
+            start = time.perf_counter()
+            test.compatible(pose)
+            cold.append(time.perf_counter() - start)
+        solver = CellSolver()
+        data = encode_pose(1, 2, 'corner', (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+        test.compatible(PlanarPose(0.0, 0.0, 0.0))
+        looks, paths = [], []
+        for _ in range(3000):
+            start = time.perf_counter()
+            flags, _ = solver.look_up(test, PlanarPose(0.0, 0.0, 0.0))
+            looks.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            _, _, _, seven = decode_pose(data)
+            solver.look_up(test, planar_pose(seven[:3], seven[3:]))
+            paths.append(time.perf_counter() - start)
+        solver.stop()
+        rows.append(f'| {name} ({len(task.situations)} situations) | {np.median(cold) * 1e3:.1f} ms | '
+                    f'{np.percentile(cold, 99) * 1e3:.1f} ms | {len(cold)} | {np.median(looks) * 1e6:.1f} µs | '
+                    f'{np.median(paths) * 1e6:.1f} µs |')
+    return ['| task | cold cell median | cold cell p99 | cold cells | look-up in a solved cell | decode, plane '
+            'and look-up |', '|---|---|---|---|---|---|', *rows]
+
+
+def section_poses(duration: float, repeats: int) -> list[str]:
+    """Poses at robot rates beside the wrenches, and get_parameters at 5 Hz from a third process."""
+    arms = [('no pose, no queries', 1000.0, {}),
+            ('no pose, get_parameters 5 Hz', 1000.0, {'query_rate': 5.0}),
+            ('poses 1 kHz still, get_parameters 5 Hz', 1000.0, {'pose_rate': 1000.0, 'query_rate': 5.0}),
+            ('poses 1 kHz moving, get_parameters 5 Hz', 1000.0, {'pose_rate': 1000.0, 'moving': True,
+                                                                'query_rate': 5.0}),
+            ('7 kHz wrenches, poses 1 kHz moving, get_parameters 5 Hz', 7000.0,
+             {'pose_rate': 1000.0, 'moving': True, 'query_rate': 5.0}),
+            ('poses 5 kHz still', 1000.0, {'pose_rate': 5000.0})]
+    lines = ['### Poses at robot rates (corner task, Mini45 epsilon, the node\'s defaults)', '',
+             f'This process publishes the wrenches and a pose stream on `pose` (the drawn pose, or moving '
+             f'±{POSE_MOTION[0] * 1e3:g} mm and ±{POSE_MOTION[1]:g} rad about it); a third process calls '
+             f'`get_parameters` where noted. {duration:g} s a run ({2 * duration:g} s at 1 kHz), {repeats} a case, '
+             'all in this run. CPU by thread: the wrench input, the pose input, the cell worker.', '',
+             '| case | node CPU a message | ratio to the first | latency p99 | get_parameters p99 | drops | '
+             'threads (µs a message) |', '|---|---|---|---|---|---|---|']
+    base = None
+    for label, rate, kwargs in arms:
+        runs = [run_case(rate, 2 * duration if rate <= 1000 else duration, 'node', **kwargs) for _ in range(repeats)]
+        cpu = float(np.median([r['us_per_msg'] for r in runs]))
+        base = base or cpu
+        queries = [q for r in runs for q in r['queries']]
+        threads = ', '.join(f'{role} {np.median([r["threads_us"].get(role, 0.0) for r in runs]):.0f}'
+                            for role in ('input', 'pose', 'cells'))
+        lines.append(f'| {label} | {cpu:.0f} µs | {cpu / base:.2f} | '
+                     f'{np.median([r["p99_ms"] for r in runs]):.2f} ms | {_p99(queries)} | '
+                     f'{[r["drops"] for r in runs]} | {threads} |')
+    lines += ['', 'In process, the pose path\'s parts (the cold cells: random poses within 4 mm and 0.04 rad of '
+              'the drawn pose):', '', *pose_costs()]
+    return lines
+
+
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
                  cases: tuple[str, ...] = CASES,
                  long: float = 600.0) -> list[str]:
@@ -1330,6 +1479,8 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
         lines += section_compiled(duration, rates, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
+    if 'poses' in cases:
+        lines += section_poses(duration, repeats) + ['']
     if 'rss' in cases:
         r = run_case(1000.0, long, 'node', rss_every=10.0)
         rss = r['rss']
@@ -1354,6 +1505,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)   # internal: echo process
     parser.add_argument('--numba-echo', action='store_true', help=argparse.SUPPRESS)   # internal: compiled echo
     parser.add_argument('--set-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
+    parser.add_argument('--get-params', nargs=2, type=float, help=argparse.SUPPRESS)   # internal
     args = parser.parse_args(argv)
     if args.receive:
         return receive(args.receive, idle=args.idle, estimates=args.estimates, lean=not args.online)
@@ -1363,6 +1515,8 @@ def main(argv: list[str] | None = None) -> int:
         return numba_echo(args.estimates)
     if args.set_params:
         return set_params(*args.set_params)
+    if args.get_params:
+        return get_params(*args.get_params)
     print('\n'.join(section_node(args.duration, tuple(args.rates), args.repeats, tuple(args.cases), args.long)))
     return 0
 

@@ -12,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / 'contact_state_estimator'
 #: Rank of each subpackage: a module may import only from strictly lower ranks (or its own subpackage).
-RANKS = {'errors': 0, 'files': 1, 'geometry': 1, 'compiled': 1, 'engines': 2, 'tasks': 3, 'estimation': 4, 'io': 4, 'ros': 5, 'tools': 6,
+RANKS = {'errors': 0, 'files': 1, 'threads': 1, 'geometry': 1, 'compiled': 1, 'engines': 2, 'tasks': 3, 'estimation': 4, 'io': 4, 'ros': 5, 'tools': 6,
          '__init__': 7}
 #: What "ROS" means for the import guard: rclpy and the generated message packages.
 ROS_MODULES = ('rclpy', 'geometry_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs', 'rcl_interfaces',

@@ -80,6 +80,9 @@ if nb.os.access(nb.LATENCY_DEVICE, nb.os.W_OK):   # the wakeup case's arms: the 
         ('echo pinned', nb.run_case(500.0, 1.0, 'echo', wakeup_us=0, pin=True)))}
 out['after_pinning'] = sorted(nb.os.sched_getaffinity(0))
 out['first'] = nb.first_sample()
+r = nb.run_case(500.0, 1.0, 'node', pose_rate=500.0, moving=True, query_rate=5.0)   # the poses case's arm
+out['poses'] = {k: r[k] for k in ('sent', 'accounted', 'drops', 'queries', 'poses_sent', 'threads_us')}
+out['pose_costs'] = nb.pose_costs()
 out['compiled_first'] = nb.COMPILED_FIRST if nb.compiled_input.loaded().serve is not None else None
 """,
 }
@@ -188,3 +191,7 @@ def test_interleaved_wakeup_and_first_sample():
         assert node['node_cpus'] == out['cpus']
         assert pinned['node_cpus'] == (out['cpus'][-1:] if len(out['cpus']) > 1 else out['cpus'])
     assert out['after_pinning'] == out['cpus']   # the benchmark gives its own CPUs back after a pinned run
+    poses = out['poses']   # wrenches, a moving pose stream and get_parameters calls: all answered
+    assert poses['sent'] == poses['accounted'] == 500 and poses['drops'] == 0 and poses['poses_sent'] >= 400
+    assert poses['queries'] and max(poses['queries']) < 10.0 and 'pose' in poses['threads_us']
+    assert len(out['pose_costs']) == 4 and out['pose_costs'][2].startswith('| block_in_corner (16 situations) |')

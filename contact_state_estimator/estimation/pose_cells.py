@@ -10,21 +10,24 @@ of its coarse cell (:attr:`.ConfigurationTest.coarse`: looser, but sound for
 every pose in it) if that is solved, else no configuration at all (every
 situation stays possible); the note says which.  The worker solves the
 coarse cell first (one solve covers the next poses around), then the fine
-one, then, while nothing else is asked, the fine cells around it, nearest
-first.  Each time it has solved a cell it calls ``on_solved`` from its own
-thread, so that the latest pose can use it at once.
+one, then, once the poses have left a first cell (the part moves) and while
+nothing else is asked, the fine cells around it, nearest first.  Each time
+it has solved a cell it calls ``on_solved`` from its own thread, so that the
+latest pose can use it at once.
 
 Nothing here imports rclpy: the node's pose thread and the tests use it alike.
 """
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from typing import Callable
 
 from ..geometry.cones import BoolArray
 from ..tasks.configuration import ConfigurationTest, PlanarPose
+from ..threads import name_os_thread
 
 #: What the worker calls when it has solved a cell: (the test it solved for, a pose of the cell, its flags, and
 #: whether the cell was the coarse one).
@@ -45,6 +48,8 @@ class CellSolver:
         self._stopping = False
         self._solving = False
         self.requested = 0   #: cold cells asked for
+        self.moved = 0       #: requests for another cell than the one before (the part moves)
+        self._last: tuple[int, int, int] | None = None
         self.dropped = 0     #: requests replaced by a newer one before the worker took them
         self.solved = 0      #: cells the worker solved
         self.seconds = 0.0   #: time spent solving, in all
@@ -66,11 +71,15 @@ class CellSolver:
 
     def request(self, test: ConfigurationTest, pose: PlanarPose) -> None:
         """Ask the worker to solve the cell of ``pose`` (replacing any request it has not taken yet)."""
+        cell = test.cell_of(pose)
         with self._wake:
             if self._pending is not None:
                 self.dropped += 1
             self._pending = (test, pose)
             self.requested += 1
+            if self._last is not None and cell != self._last:
+                self.moved += 1
+            self._last = cell
             self._wake.notify()
 
     @property
@@ -90,6 +99,11 @@ class CellSolver:
             return request
 
     def _run(self) -> None:
+        name_os_thread('pose cells')
+        try:   # the lowest priority: a solve must not delay the wrench and pose threads (Linux: per thread)
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+        except (OSError, AttributeError):
+            pass
         while True:
             request = self._take()
             if request is None:
@@ -97,7 +111,8 @@ class CellSolver:
             test, pose = request
             try:
                 ahead = [(test.coarse, pose, True), (test, pose, False)]
-                ahead += [(test, near, False) for near in test.neighbours(pose)[:PREFETCH]]
+                if self.moved:   # the part has moved out of a cell: the next ones are likely near
+                    ahead += [(test, near, False) for near in test.neighbours(pose)[:PREFETCH]]
                 for grid, where, coarse in ahead:
                     if self._pending is not None or self._stopping:
                         break   # a newer pose: it goes first

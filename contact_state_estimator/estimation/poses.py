@@ -12,33 +12,55 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-import numpy as np
-
 from ..tasks.configuration import PlanarPose
-from .sensor import PLANES
+
+Matrix = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+def unit_quaternion(orientation: Sequence[float]) -> tuple[float, float, float, float] | None:
+    """(x, y, z, w) normalised, or None for a quaternion that is not finite or of (near) zero length.
+
+    Scaled by its largest component first, so that components of 1e200 do not overflow the norm.
+    """
+    values = [float(v) for v in orientation]
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        return None
+    scale = max(abs(v) for v in values)
+    if scale == 0.0:
+        return None
+    qx, qy, qz, qw = (v / scale for v in values)
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if norm * scale < 1e-9:
+        return None
+    return qx / norm, qy / norm, qz / norm, qw / norm
+
+
+def rotation_matrix(q: tuple[float, float, float, float]) -> Matrix:
+    """The rotation of a unit quaternion (x, y, z, w), rows of plain floats (cheaper than numpy for one)."""
+    qx, qy, qz, qw = q
+    return ((1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)),
+            (2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)),
+            (2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)))
 
 
 def planar_pose(position: Sequence[float], orientation: Sequence[float], plane: str = 'xy') -> PlanarPose | None:
     """The planar pose of a position (x, y, z) and quaternion (x, y, z, w); None if not usable.
 
-    Not usable: a non-finite number, or a quaternion of (near) zero length.
+    Not usable: a non-finite number, or a quaternion of (near) zero length.  The yaw is
+    ``atan2(R[b][a], R[a][a])`` of the rotation matrix ``R``, from entries written as quadratic forms of the
+    quaternion: their ratio does not need it normalised (a pose per millisecond, in plain floats).
     """
-    values = [float(v) for v in (*position, *orientation)]
-    if len(values) != 7 or not all(math.isfinite(v) for v in values):
+    x, y, z = float(position[0]), float(position[1]), float(position[2])
+    qx, qy, qz, qw = float(orientation[0]), float(orientation[1]), float(orientation[2]), float(orientation[3])
+    scale = max(abs(qx), abs(qy), abs(qz), abs(qw))   # scaled first: components of 1e200 do not overflow
+    if not (math.isfinite(x + y + z) and math.isfinite(scale)) or not scale > 0.0 or \
+            not all(math.isfinite(v) for v in (x, y, z)):
         return None
-    quaternion = values[3:]
-    scale = max(abs(v) for v in quaternion)   # scaled first: components of 1e200 do not overflow the norm
-    if scale == 0.0:
+    qx, qy, qz, qw = qx / scale, qy / scale, qz / scale, qw / scale
+    if qx * qx + qy * qy + qz * qz + qw * qw < (1e-9 / scale) ** 2:
         return None
-    qx, qy, qz, qw = (v / scale for v in quaternion)
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    if norm * scale < 1e-9:
-        return None
-    qx, qy, qz, qw = qx / norm, qy / norm, qz / norm, qw / norm
-    rotation = np.array([
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]])
-    a, b, _ = PLANES[plane]
-    yaw = math.atan2(rotation[b, a], rotation[a, a])
-    return PlanarPose(values[a], values[b], yaw)
+    if plane == 'xy':
+        return PlanarPose(x, y, math.atan2(2 * (qx * qy + qz * qw), qw * qw + qx * qx - qy * qy - qz * qz))
+    if plane == 'yz':
+        return PlanarPose(y, z, math.atan2(2 * (qy * qz + qx * qw), qw * qw - qx * qx + qy * qy - qz * qz))
+    return PlanarPose(z, x, math.atan2(2 * (qx * qz + qy * qw), qw * qw - qx * qx - qy * qy + qz * qz))

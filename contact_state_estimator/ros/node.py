@@ -138,6 +138,8 @@ REHEARSAL_WRENCHES = ((0.0,) * 6, (3.0, -2.0, 1.0, 0.1, -0.2, 0.3), (-1.0, 4.0, 
 REHEARSAL_ROUNDS = 8
 #: How often the tare service checks its collector (s).
 TARE_POLL = 0.005
+#: The interpreter's thread switch interval in the node's process (s; Python's default is 0.005).
+SWITCH_INTERVAL = 0.0005
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -1082,6 +1084,10 @@ def main(args: list[str] | None = None) -> int:
     # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector, a
     # full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
     gc.freeze()
+    # A thread that holds the GIL (the executor answering a service, the cell worker solving) gives it up
+    # after this long when another wants it (Python's default is 5 ms): the wrench and pose threads'
+    # Python work then waits at most about this long behind it.
+    sys.setswitchinterval(SWITCH_INTERVAL)
     try:   # a SIGINT may land anywhere from here on (the input thread already answers): all inside the try
         rclpy.get_global_executor()   # spin's, made before the last start-up line (a SIGINT may follow at once)
         node.get_logger().info(fastdds)

@@ -33,6 +33,9 @@ from .wrench_input import WrenchInput
 POSE_TOPIC = 'pose'
 #: Poses: the newest is what counts (DDS keeps one); best effort connects to any publisher.
 POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+#: After a wake-up the thread waits this long (s) before it takes the newest pose: a stream faster than
+#: 1 kHz costs what 1 kHz does (the poses between are dropped by DDS, the newest wins).
+POSE_PERIOD = 0.001
 
 
 class PoseInput:
@@ -49,6 +52,7 @@ class PoseInput:
         self.cells = CellSolver(self._on_solved, on_error)
         self._input = WrenchInput(node, PoseStamped, POSE_TOPIC, POSE_QOS, self._on_batch, on_error)
         self._input.os_thread_name = 'pose input'
+        self._input.coalesce = POSE_PERIOD
 
     def start(self) -> None:
         """Start taking poses."""

@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import ctypes
-import sys
 import threading
 import time
 from typing import Any, Callable, Sequence
@@ -39,6 +37,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.type_support import check_is_valid_msg_type
+
+from ..threads import name_os_thread
 
 #: Longest wait before the thread checks whether it should stop (ns).
 WAIT_NS = 100_000_000
@@ -56,19 +56,6 @@ CONTEXT_CHECK = 0.05
 #: interpreter is whole.  This happens when a SIGINT lands while the node is being built, after its
 #: input thread started but before the caller holds the node to destroy it.
 _RUNNING: weakref.WeakSet[WrenchInput] = weakref.WeakSet()
-
-
-def _name_os_thread(name: str) -> None:
-    """Give the calling thread ``name`` (15 bytes at most) where ``top -H``, ``ps -L`` and perf show it.
-
-    Python's thread names stay inside Python (before 3.14); Linux only, and best effort.
-    """
-    if not sys.platform.startswith('linux'):
-        return
-    try:
-        ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)   # 15: PR_SET_NAME
-    except (OSError, AttributeError):
-        pass
 
 
 @atexit.register
@@ -145,7 +132,7 @@ class WrenchInput:
         return batch
 
     def _run(self) -> None:
-        _name_os_thread(self.os_thread_name)
+        name_os_thread(self.os_thread_name)
         with contextlib.ExitStack() as held:
             try:
                 for handle in (self._sub, self._guard, *self._hold):   # in use until the thread ends (see the module)
@@ -176,7 +163,7 @@ class WrenchInput:
                 wait_set.add_guard_condition(self._guard)
                 wait_set.wait(WAIT_NS)
                 if self.coalesce > 0:
-                    self._stop.wait(self.coalesce)   # let more arrive: one wake-up, one batch
+                    time.sleep(self.coalesce)   # let more arrive: one wake-up, one batch (stop() waits for it)
                 batch = self._take()
                 if batch:
                     self.wakeups += 1
