@@ -306,7 +306,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'done: {section.__name__}', file=sys.stderr)
     if not args.no_node:
         from node_bench import section_node
-        lines += section_node(duration, repeats=repeats, cases=tuple(cases), long=args.rss_seconds) + ['']
+        lines += section_node(duration, repeats=repeats, cases=tuple(cases), long=args.rss_seconds,
+                              ab_rates=None if args.long else (1000.0,)) + ['']   # (the A/B cases at 1 kHz)
     text = '\n'.join(lines)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding='utf-8')

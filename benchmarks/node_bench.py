@@ -1412,8 +1412,9 @@ def section_poses(duration: float, repeats: int) -> list[str]:
 
 def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), repeats: int = 3,
                  cases: tuple[str, ...] = CASES,
-                 long: float = 600.0) -> list[str]:
-    """Markdown for the node's cases."""
+                 long: float = 600.0, ab_rates: tuple[float, ...] | None = None) -> list[str]:
+    """Markdown for the node's cases; ``ab_rates``: the rates of the A/B sections (default: ``rates``)."""
+    ab = rates if ab_rates is None else ab_rates
     lines = ['## 4. The node, as separate processes (corner task, Mini45 epsilon)', '',
              f'Publisher (this process), node or echo, and receiver share 2 cores; {duration:g} s per run, '
              f'{repeats} runs per case, node and echo interleaved; latency is result arrival minus the header '
@@ -1468,15 +1469,15 @@ def section_node(duration: float, rates: tuple[float, ...] = (1000.0, 7000.0), r
                          f'{good:,} of {checked:,} |||||||||||')
         lines.append('')
     if 'fastdds' in cases:
-        lines += section_fastdds(duration, rates, repeats)
+        lines += section_fastdds(duration, ab, repeats)
     if 'c_echo' in cases:
-        lines += section_c_echo(duration, rates, repeats)
+        lines += section_c_echo(duration, ab, repeats)
     if 'peers' in cases:
-        lines += section_peers(duration, rates, repeats)
+        lines += section_peers(duration, ab, repeats)
     if 'wakeup' in cases:
-        lines += section_wakeup(duration, rates, repeats)
+        lines += section_wakeup(duration, ab, repeats)
     if 'compiled' in cases:
-        lines += section_compiled(duration, rates, repeats)
+        lines += section_compiled(duration, ab, repeats)
     if 'first' in cases:
         lines += first_sample() + ['']
     if 'poses' in cases:

@@ -142,7 +142,7 @@ def evaluate(task, seq: Sequence, test: ConfigurationTest | None, settings: Trac
 
 def section_tracking(quick: bool) -> list[str]:
     from bench import Level
-    seeds = range(1) if quick else range(Level.pick(2, 3))
+    seeds = range(1) if quick else range(Level.pick(1, 3))
     settings = FusionSettings()
     lines = ['## 7. The current situation: labelled sequences from an independent physical model', '',
              'From `test/physical_sequences.py`: joint poses from the independent least-squares sampler, forces in '
