@@ -37,7 +37,7 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'contact_state_estimator = contact_state_estimator.ros.node:main',
+            'contact_state_estimator = contact_state_estimator.ros.entry:main',
             'contact_state_classify = contact_state_estimator.tools.classify:main',
             'contact_state_demo = contact_state_estimator.tools.demo:main',
             'contact_state_replay = contact_state_estimator.tools.replay:main',

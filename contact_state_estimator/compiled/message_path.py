@@ -239,8 +239,9 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
     w0 = x * cfg_f[t] + y * cfg_f[t + 3] + z * cfg_f[t + 6]
     w1 = x * cfg_f[t + 1] + y * cfg_f[t + 4] + z * cfg_f[t + 7]
     w2 = x * cfg_f[t + 2] + y * cfg_f[t + 5] + z * cfg_f[t + 8]
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-        return FALLBACK
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(w0)
+            and math.isfinite(w1) and math.isfinite(w2)):
+        return FALLBACK   # (an overflow in the plane or the task frame: the Python path counts it non-finite)
     uninformative = abs(x) <= cfg_f[EPS] and abs(y) <= cfg_f[EPS + 1] and abs(z) <= cfg_f[EPS + 2]
     # the separating-axis test (all compatible when the box holds the zero wrench), and the minimal set
     s = compatible.shape[0]

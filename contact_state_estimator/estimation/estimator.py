@@ -236,8 +236,8 @@ class Estimator:
             rows = planar[ok]
         if len(rows):
             with np.errstate(invalid='ignore', over='ignore'):
-                # A finite reading can still overflow in the plane or frame conversion.
-                good = np.isfinite(rows).all(axis=1)
+                # A finite reading can still overflow in the plane or the conversion to the task frame.
+                good = np.isfinite(rows).all(axis=1) & np.isfinite(wrench[ok]).all(axis=1)
             if not good.all():
                 bad_rows = np.flatnonzero(ok)[~good]
                 status[bad_rows] = NON_FINITE
@@ -285,8 +285,9 @@ class Estimator:
         z = sign * (values[n] - bias[n])
         t00, t01, t02, t10, t11, t12, t20, t21, t22 = self._to_task_flat
         wrench = (x * t00 + y * t10 + z * t20, x * t01 + y * t11 + z * t21, x * t02 + y * t12 + z * t22)
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):   # overflow in the plane
-            return NON_FINITE, math.nan, math.nan, math.nan, _NO_WRENCH, False
+        if not math.isfinite(x + y + z + wrench[0] + wrench[1] + wrench[2]):   # overflow in the plane or frame
+            if not all(math.isfinite(v) for v in (x, y, z, *wrench)):
+                return NON_FINITE, math.nan, math.nan, math.nan, _NO_WRENCH, False
         e = self._eps_list
         return OK, x, y, z, wrench, abs(x) <= e[0] and abs(y) <= e[1] and abs(z) <= e[2]
 

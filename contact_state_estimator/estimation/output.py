@@ -82,6 +82,14 @@ class OutputPolicy:
             last_row = int(i) if self._pending else -1
         return out, last_row
 
+    def close(self) -> Emission | None:
+        """End the run now (a new configuration takes over): its held row and count, if any is pending."""
+        if self._pending:
+            emission = Emission(-1, self._pending)
+            self._pending = 0
+            return emission
+        return None
+
     def flush(self, now: float) -> Emission | None:
         """While no input arrives: the held row once ``max_period`` has passed, if any is pending."""
         if self.mode == ON_CHANGE and self._pending and now - self._last >= self.max_period:

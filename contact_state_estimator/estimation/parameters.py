@@ -26,6 +26,8 @@ BIAS_MAX = 1e6
 POSE_MAX = 1e3
 #: Output modes.
 EVERY_SAMPLE, ON_CHANGE = 'every_sample', 'on_change'
+#: Longest frame_id (UTF-8 bytes): a message's frame_id longer than this is refused as malformed (io.cdr).
+FRAME_ID_MAX = (1 << 16) - 1
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,9 @@ class ParameterSpec:
             parts.append('one of ' + ', '.join(str(c) for c in self.choices))
         if self.length is not None:
             parts.append(f'{self.length} finite numbers')
-        if self.minimum is not None or self.maximum is not None:
+        if self.kind == 'string' and self.maximum is not None:
+            parts.append(f'at most {self.maximum:g} bytes')
+        elif self.minimum is not None or self.maximum is not None:
             low = '' if self.minimum is None else (f'> {self.minimum:g}' if self.minimum_exclusive
                                                    else f'>= {self.minimum:g}')
             high = '' if self.maximum is None else f'<= {self.maximum:g}'
@@ -93,7 +97,8 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('plane', 'xy', 'Components forming (fx, fy, tau): xy = (force.x, force.y, torque.z), '
                   'yz = (force.y, force.z, torque.x), zx = (force.z, force.x, torque.y)',
                   choices=tuple(PLANES)),
-    ParameterSpec('frame_id', '', "Expected header.frame_id of incoming wrenches; '' accepts any"),
+    ParameterSpec('frame_id', '', "Expected header.frame_id of incoming wrenches; '' accepts any",
+                  maximum=FRAME_ID_MAX),
     ParameterSpec('bias.force', [0.0, 0.0, 0.0], 'Sensor offset subtracted from force (x, y, z) of every '
                   'sample, in the sensor frame, before plane, sign and pose; ~/tare measures it', 'N',
                   -BIAS_MAX, BIAS_MAX, length=3),
@@ -181,7 +186,12 @@ def validate_value(name: str, value: object) -> str:
         ok = value in spec.choices and not isinstance(value, bool) and type(value) is not float
         return '' if ok else f'{name} must be one of {", ".join(map(str, spec.choices))}, got {shown(value)}'
     if kind == 'string':
-        return '' if isinstance(value, str) else f'{name} must be a string, got {shown(value)}'
+        if not isinstance(value, str):
+            return f'{name} must be a string, got {shown(value)}'
+        size = len(value.encode('utf-8', 'surrogatepass'))
+        if spec.maximum is not None and size > spec.maximum:
+            return f'{name} must be at most {spec.maximum:g} bytes (UTF-8), got {size}'
+        return ''
     if kind == 'bool':
         return '' if isinstance(value, bool) else f'{name} must be true or false, got {shown(value)}'
     if kind == 'integer':

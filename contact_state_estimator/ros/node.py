@@ -31,6 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
@@ -52,7 +53,16 @@ from ..estimation.estimator import (
 )
 from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.output import OutputPolicy
-from ..estimation.parameters import DEFAULTS, EVERY_SAMPLE, PARAMETERS, SPECS, ParameterSpec, help_table, validate_value
+from ..estimation.parameters import (
+    DEFAULTS,
+    EVERY_SAMPLE,
+    ON_CHANGE,
+    PARAMETERS,
+    SPECS,
+    ParameterSpec,
+    help_table,
+    validate_value,
+)
 from ..estimation.sample_step import SampleStep, Tracked
 from ..estimation.scene_view import SceneView
 from ..estimation.statistics import LIVE_EMPTY, LIVE_RETURN_CODE, Statistics
@@ -140,6 +150,8 @@ REHEARSAL_ROUNDS = 8
 TARE_POLL = 0.005
 #: The interpreter's thread switch interval in the node's process (s; Python's default is 0.005).
 SWITCH_INTERVAL = 0.0005
+#: The longest the executor waits in one step (s): how soon the main thread sees a SIGINT or SIGTERM.
+SPIN_STEP = 0.1
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -289,7 +301,10 @@ class ContactStateEstimatorNode(Node):
                 raise TaskError(reason)
         self._config: EstimatorConfig = build_config(values)   # raises TaskError
         self._snapshot = _Snapshot.of(self._config)
-        self._pending: EstimatorConfig | None = None
+        #: Built by the on-set callback, swapped in by the post-set one: (config, snapshot).
+        self._pending: tuple[EstimatorConfig, _Snapshot] | None = None
+        #: Snapshots swapped out whose on_change runs the wrench thread closes (publishes, with their count) first.
+        self._closing: list[_Snapshot] = []
         self._latency = CpuLatencyRequest()   #: realtime.cpu_wakeup_latency_us, held while the node runs
         self._pending_latency: CpuLatencyRequest | None = None   #: made by a set being validated
         self.stats = Statistics()
@@ -423,7 +438,10 @@ class ContactStateEstimatorNode(Node):
             return SetParametersResult(successful=True)
         self._drop_pending_latency()
         try:
-            self._pending = build_config({**self._values(), **ours}, previous=self._config)
+            # The whole new configuration is built here, so that a set that cannot take effect is refused with
+            # the build's reason (and the old value stays); the post-set callback only swaps it in.
+            config = build_config({**self._values(), **ours}, previous=self._config)
+            self._pending = (config, _Snapshot.of(config, self._snapshot))
             if LATENCY in ours:
                 self._pending_latency = self._latency_request(int(ours[LATENCY]))
         except TaskError as exc:
@@ -453,24 +471,20 @@ class ContactStateEstimatorNode(Node):
             pending.release()
 
     def _apply(self, params: list[Parameter]) -> None:
-        pending, self._pending = self._pending, None
+        built, self._pending = self._pending, None
         latency, self._pending_latency = self._pending_latency, None
-        if pending is None:
+        if built is None:
             return
+        pending, snapshot = built
         self._input.poke()   # the compiled loop hands the tracker's state back, for the new snapshot to carry
-        try:
-            snapshot = _Snapshot.of(pending, self._snapshot)   # built here: the wrench thread never waits
-        except Exception as exc:  # noqa: BLE001 - keep the old configuration working
-            self.stats.count_error()
-            self.get_logger().error(f'could not apply the new configuration, keeping the old one: {exc!r}')
-            if latency is not None:
-                latency.release()
-            return
         if latency is not None:
             self._latency, old = latency, self._latency
             old.release()
             self.get_logger().info(f'CPU wake-up latency: {self._latency.describe()}')
         task_changed = pending.task is not self._config.task
+        previous = self._snapshot
+        snapshot.fusion.carry_from(previous.fusion)   # (again: the samples since it was built)
+        self._closing.append(previous)   # its held on_change run goes out first (the wrench thread publishes it)
         self._config, self._snapshot = pending, snapshot
         self._input.coalesce = float(pending.values['input.coalesce'])
         self._arm_compiled()
@@ -481,6 +495,20 @@ class ContactStateEstimatorNode(Node):
         self.get_logger().info(self._describe('now using'))
         # Again, last: building, the parameter event and the log line evicted what the first rehearsal warmed.
         self._rehearse(snapshot, pending.frame_id)
+
+    def _close_previous_run(self) -> None:
+        """On the wrench thread: publish the held result of a snapshot a set swapped out, with its count.
+
+        So the ``samples`` fields still add up to the inputs across a parameter set or a task switch.
+        """
+        while self._closing:
+            old = self._closing.pop(0)
+            if old.policy.mode != ON_CHANGE:
+                continue
+            emission = old.policy.close()
+            if emission is not None:
+                self._send_held(old, emission.samples, self._to_situations, self._to_estimate and old.tracking)
+            old.held = old.held_estimate = None
 
     def _publish_task(self) -> None:
         now = self.get_clock().now().to_msg()
@@ -591,6 +619,8 @@ class ContactStateEstimatorNode(Node):
         parameter set swaps the snapshot before it re-arms the input), or an
         on_change run whose held result does not fit the loop's buffers.
         """
+        if self._closing:
+            self._close_previous_run()
         snapshot = self._snapshot
         model = snapshot.model
         wrench_input = self._input
@@ -640,6 +670,8 @@ class ContactStateEstimatorNode(Node):
                                       'another frame_id, values not finite)')
 
     def _on_idle(self) -> None:
+        if self._closing:
+            self._close_previous_run()
         snapshot = self._snapshot
         now = time.monotonic()
         self._ask_listeners(now)
@@ -649,6 +681,8 @@ class ContactStateEstimatorNode(Node):
 
     def _on_raw_batch(self, raw: list[bytes]) -> None:
         """One wake-up's messages: decode, classify (one by one if few, else as one batch), publish."""
+        if self._closing:
+            self._close_previous_run()
         now = time.monotonic()
         if now - self._asked >= LISTEN_PERIOD:
             self._ask_listeners(now)
@@ -1055,50 +1089,56 @@ def _fail(text: str) -> int:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console entry point; returns the process exit code (1: could not start)."""
+    """Console entry point; returns the process exit code (1: could not start).
+
+    Run through :func:`.entry.main`, which makes SIGINT and SIGTERM raise
+    :class:`.entry.Stopped`: the node then winds down from wherever it was,
+    with exit 0.  rclpy's own signal handlers are left out, and the executor
+    spins in steps of :data:`SPIN_STEP`, so that a signal is seen at once.
+    """
+    from .entry import Stopped
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         print(USAGE + help_table())
         return 0
     fastdds = apply_profile()   # before rclpy.init: Fast DDS reads its profile with the first participant
-    with _stderr_captured() as captured:
-        try:
-            rclpy.init(args=argv)
-            failure = None
-        except Exception as exc:  # noqa: BLE001 - rcl's argument and params-file errors, as one line
-            failure = rcl_error_line(exc)
-    if failure is not None:   # rcl's own "Failed to parse global arguments" says less than ours
-        return _fail(failure)
-    sys.stderr.write(captured.text())
+    node = None
     try:
-        compiled.loops()   # numba's import and the compiled loops, before the collection below
-        blas_threads.limit_to_one_thread()   # BLAS's spinning threads would take the stream's CPU (the module)
-        gc.collect()       # the start-up garbage, while no thread of the node runs
-        node = ContactStateEstimatorNode()
-    except KeyboardInterrupt:   # stopped while starting: a clean exit all the same (the input thread, if
-        shut_down()             # it started, is stopped at exit: wrench_input)
-        return 0
-    except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
-        shut_down()
-        return _fail(' '.join(str(exc).split()) or type(exc).__name__)
-    # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector, a
-    # full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
-    gc.freeze()
-    # A thread that holds the GIL (the executor answering a service, the cell worker solving) gives it up
-    # after this long when another wants it (Python's default is 5 ms): the wrench and pose threads'
-    # Python work then waits at most about this long behind it.
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    try:   # a SIGINT may land anywhere from here on (the input thread already answers): all inside the try
-        rclpy.get_global_executor()   # spin's, made before the last start-up line (a SIGINT may follow at once)
-        node.get_logger().info(fastdds)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:   # rclpy's RCLError: a SIGINT shut the context down before the executor was made
-        if rclpy.ok():
+        with _stderr_captured() as captured:
+            try:
+                rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+                failure = None
+            except Exception as exc:  # noqa: BLE001 - rcl's argument and params-file errors, as one line
+                failure = rcl_error_line(exc)
+        if failure is not None:   # rcl's own "Failed to parse global arguments" says less than ours
+            return _fail(failure)
+        sys.stderr.write(captured.text())
+        try:
+            compiled.loops()   # numba's import and the compiled loops, before the collection below
+            blas_threads.limit_to_one_thread()   # BLAS's spinning threads would take the stream's CPU
+            gc.collect()       # the start-up garbage, while no thread of the node runs
+            node = ContactStateEstimatorNode()
+        except (Stopped, KeyboardInterrupt):
             raise
+        except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
+            return _fail(' '.join(str(exc).split()) or type(exc).__name__)
+        # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector,
+        # a full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
+        gc.freeze()
+        # A thread that holds the GIL (the executor answering a service, the cell worker solving) gives it up
+        # after this long when another wants it (Python's default is 5 ms): the wrench and pose threads'
+        # Python work then waits at most about this long behind it.
+        sys.setswitchinterval(SWITCH_INTERVAL)
+        executor = rclpy.get_global_executor()
+        executor.add_node(node)
+        node.get_logger().info(fastdds)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_STEP)
+    except (Stopped, KeyboardInterrupt, ExternalShutdownException):
+        pass
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         shut_down()
     return 0
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import combinations
 import math
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -32,9 +32,14 @@ class Candidate:
     geometry: ContactGeometry
 
 
-def contact_name(vertex: tuple[str, int], edge: tuple[str, int]) -> str:
-    """A readable name: ``moving_v0_on_floor_e2`` or ``step_v2_on_moving_e3``."""
-    return f'{vertex[0]}_v{vertex[1]}_on_{edge[0]}_e{edge[1]}'
+def contact_name(vertex: tuple[str, int], edge: tuple[str, int], with_edge: bool = False) -> str:
+    """A short readable name: ``v0_floor`` (the moving part's vertex 0 on the floor), ``step_v2``.
+
+    ``step_v2`` is the step's vertex 2 on the moving part.  With ``with_edge`` the edge too
+    (``v0_floor_e2``), for where the short name would be shared (a vertex that reaches two edges of a part).
+    """
+    name = f'v{vertex[1]}_{edge[0]}' if vertex[0] == MOVING else f'{vertex[0]}_v{vertex[1]}'
+    return f'{name}_e{edge[1]}' if with_edge else name
 
 
 def _reach(scene: Scene, part: str) -> float:
@@ -52,24 +57,36 @@ def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
 
 
 def candidates(scene: Scene) -> Iterator[Candidate]:
-    """Every vertex-edge and edge-vertex pair close enough to touch within the bounds (drawn distance)."""
+    """Every vertex-edge and edge-vertex pair close enough to touch within the bounds (drawn distance).
+
+    Named by :func:`contact_name` with the edge (unique); :func:`reachable_contacts` shortens them.
+    """
     polygons = {MOVING: np.asarray(scene.moving), **{k: np.asarray(v) for k, v in scene.static.items()}}
     for part in scene.static:
         reach = _reach(scene, part)
-        yield from _pairs(MOVING, part, polygons, reach)   # moving vertex on static edge
-        yield from _pairs(part, MOVING, polygons, reach)   # static vertex on moving edge
+        for vertex, edge in _pairs(MOVING, part, polygons, reach) + _pairs(part, MOVING, polygons, reach):
+            name = contact_name(vertex, edge, with_edge=True)
+            yield Candidate(name, vertex, edge, _contact_geometry(name, vertex, edge, polygons))
+
+
+def shortened(found: Sequence[Candidate], scene: Scene) -> list[Candidate]:
+    """The same contacts under their short names (:func:`contact_name`), the edge kept only where needed."""
+    polygons = {MOVING: np.asarray(scene.moving), **{k: np.asarray(v) for k, v in scene.static.items()}}
+    short = [contact_name(c.vertex, c.edge) for c in found]
+    out = []
+    for c, name in zip(found, short):
+        if short.count(name) > 1:
+            name = c.name
+        out.append(Candidate(name, c.vertex, c.edge, _contact_geometry(name, c.vertex, c.edge, polygons)))
+    return out
 
 
 def _pairs(vertex_part: str, edge_part: str, polygons: dict[str, FloatArray],
-           reach: float) -> Iterator[Candidate]:
-    """Each vertex of ``vertex_part`` against each edge of ``edge_part`` within ``reach`` (drawn pose)."""
+           reach: float) -> list[tuple[tuple[str, int], tuple[str, int]]]:
+    """Each (vertex, edge) of ``vertex_part`` against ``edge_part`` within ``reach`` (drawn pose)."""
     vertices, edges = polygons[vertex_part], polygons[edge_part]
-    for v in range(len(vertices)):
-        for e in range(len(edges)):
-            if _distance_to_segment(vertices[v], edges[e], edges[(e + 1) % len(edges)]) <= reach:
-                vertex, edge = (vertex_part, v), (edge_part, e)
-                name = contact_name(vertex, edge)
-                yield Candidate(name, vertex, edge, _contact_geometry(name, vertex, edge, polygons))
+    return [((vertex_part, v), (edge_part, e)) for v in range(len(vertices)) for e in range(len(edges))
+            if _distance_to_segment(vertices[v], edges[e], edges[(e + 1) % len(edges)]) <= reach]
 
 
 def reachable_contacts(scene: Scene) -> tuple[list[Candidate], Solver]:
@@ -90,7 +107,8 @@ def reachable_contacts(scene: Scene) -> tuple[list[Candidate], Solver]:
         t = poses.params[c.name][poses.free_mask]
         if np.any((t > margin) & (t < 1 - margin)):
             out.append(c)
-    return out, solver
+    named = shortened(out, scene)
+    return named, Solver(scene, [c.geometry for c in named])
 
 
 def holds(contact: ContactGeometry, unc: Uncertainty, thetas: FloatArray, deltas: FloatArray,
@@ -118,8 +136,17 @@ def exactly(solver: Solver, situation: Sequence[str], others: Sequence[str], cle
     return True
 
 
-def feasible_situations(solver: Solver, names: Sequence[str], max_contacts: int) -> list[tuple[str, ...]]:
-    """Every feasible set of up to ``max_contacts`` of ``names`` (the empty set first), by size."""
+def candidate_count(contacts: int, max_contacts: int) -> int:
+    """The most contact sets :func:`feasible_situations` may test: every set of 1 to ``max_contacts``."""
+    return sum(math.comb(contacts, k) for k in range(1, min(contacts, max_contacts) + 1))
+
+
+def feasible_situations(solver: Solver, names: Sequence[str], max_contacts: int,
+                        tested: Callable[[int], None] | None = None) -> list[tuple[str, ...]]:
+    """Every feasible set of up to ``max_contacts`` of ``names`` (the empty set first), by size.
+
+    ``tested(n)`` is called as sets are tested (a progress bar's update).
+    """
     out: list[tuple[str, ...]] = [()]
     level: list[tuple[str, ...]] = [(n,) for n in names]
     size = 1
@@ -134,5 +161,11 @@ def feasible_situations(solver: Solver, names: Sequence[str], max_contacts: int)
             candidate = tuple(sorted(set(a) | set(b), key=list(names).index))
             if len(candidate) == size and all(sub in feasible for sub in combinations(candidate, size - 1)):
                 grown.add(candidate)
-        level = sorted((c for c in grown if solver.feasible(list(c))), key=lambda c: [names.index(n) for n in c])
+        feasible_grown = []
+        for c in sorted(grown):
+            if solver.feasible(list(c)):
+                feasible_grown.append(c)
+            if tested is not None:
+                tested(1)
+        level = sorted(feasible_grown, key=lambda c: [names.index(n) for n in c])
     return out

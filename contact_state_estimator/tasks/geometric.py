@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import hashlib
+from itertools import combinations
 import json
 import math
 from typing import Any, Mapping
@@ -52,7 +53,7 @@ from .feasibility import (
     Uncertainty,
     needed,
 )
-from .validation import Where, parse_point, parse_polygon
+from .validation import MAX_CONES, Where, parse_point, parse_polygon
 
 MOVING = 'moving'
 TOP_KEYS = {'task', 'frame_id', 'description', 'moving', 'static', 'uncertainty', 'friction', 'domains',
@@ -239,6 +240,43 @@ def geometry_from(data: dict[str, Any], where: Where) -> TaskGeometry:
     return TaskGeometry(scene, geometries)
 
 
+#: A derived contact's domain has at most this many convex pieces (a point or segment region: one cut at most).
+DERIVED_PIECES = 2
+
+
+def _check_work_first(where: Where, data: dict[str, Any], derived: set[str]) -> None:
+    """Refuse at once, before any pose is solved, a task whose domains could need more than MAX_CONES cones.
+
+    The bound of :func:`.task.check_work` with each derived contact at its most pieces (given contacts at
+    one): cheap, and it runs before the seconds that deriving the regions of a large task would take.  With
+    per_situation domains, a situation of two or more derived contacts has contacts of its own, so its
+    subsets are its own too.
+    """
+    situations = data.get('situations')
+    if not isinstance(situations, dict):
+        return   # (reported, with its place, by the checks that follow)
+    own = data.get('domains', PER_SITUATION) == PER_SITUATION
+    seen: set[tuple[object, frozenset[str]]] = set()
+    total = 0
+    for sname, members in situations.items():
+        if not isinstance(members, list) or not all(isinstance(m, str) for m in members):
+            continue
+        names = sorted(set(members))
+        mine = sname if own and sum(m in derived for m in names) >= 2 else None
+        for size in range(1, min(len(names), 3) + 1):
+            for subset in combinations(names, size):
+                key = (mine, frozenset(subset))
+                if key in seen:
+                    continue
+                seen.add(key)
+                total += DERIVED_PIECES ** sum(m in derived for m in subset)
+                if total > MAX_CONES:
+                    where.fail('situations', f'the domains could need more than {MAX_CONES} convex cones (each '
+                               'situation needs all the triples of its contacts; refused before any pose is '
+                               'solved): use fewer contacts per situation', f'{len(situations)} situations',
+                               show=True)
+
+
 def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
     where.keys(data, '', TOP_KEYS, {'task', 'moving', 'static', 'basic_contacts', 'situations'})
     polygons, scene = parse_scene(data, where)
@@ -248,6 +286,7 @@ def _explicit(data: dict[str, Any], where: Where) -> dict[str, Any]:
         where.fail('domains', f'expected {PER_SITUATION} or {PER_CONTACT}', mode)
     contacts_in = data['basic_contacts']
     geometries, frictions, given = _contacts(data, where, polygons, friction)
+    _check_work_first(where, data, set(geometries))
     solver = Solver(scene, list(geometries.values()))
     for name in geometries:
         if not solver.feasible([name]):

@@ -18,6 +18,7 @@ from ..geometry.cones import BoolArray, FloatArray
 from ..geometry.contact import BasicContact
 from ..geometry.domains import Domain, Key, build_domains
 from .geometric import TaskGeometry
+from .validation import MAX_CONES
 
 #: The per-piece test: the paper's conditions (8)-(16), or the separating-axis test.
 ENGINES = ('separating_axis', 'paper')
@@ -32,8 +33,6 @@ class Situation:
     contacts: tuple[str, ...]
 
 
-#: Most convex cones the domains of a task may need (each costs a hull and a few axes).
-MAX_CONES = 20_000
 
 
 def check_work(contacts: Sequence[BasicContact], targets: Sequence[Key]) -> None:

@@ -20,6 +20,10 @@ NAME_MAX = 200
 POINT_TOL = 1e-12
 
 
+#: Most convex cones the domains of a task may need (each costs a hull and a few axes).
+MAX_CONES = 20_000
+
+
 class Where:
     """The file being read, for error messages."""
 

@@ -12,7 +12,8 @@ Subcommands::
 ``--node`` names the node (default ``contact_state_estimator``; relative
 names follow ``--ros-args -r __ns:=...``), and ``--ros-args`` passes the
 usual ROS arguments.  Exit codes: 0 done, 1 refused by the node, 2 usage
-error or no node found (each with a one-line message on standard error).
+error or no node found (each with a one-line message on standard error),
+141 when the reader of standard output went away (``| head``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ import time
 from typing import Any, Callable, Sequence, TextIO
 
 import yaml
+
+from . import BROKEN_PIPE, _quiet_stdout
 
 #: Exit codes.
 DONE, REFUSED, UNREACHABLE = 0, 1, 2
@@ -50,8 +53,12 @@ def parse_value(text: str) -> Any:
             value = [float(v) for v in value]
         if not value or not all(type(v) is type(value[0]) for v in value):
             raise CtlError(UNREACHABLE, f'value {text!r}: a list must hold one type of item')
-    if value is None or isinstance(value, dict):
-        raise CtlError(UNREACHABLE, f'value {text!r} is not a number, string, boolean or list')
+    if value is None or isinstance(value, dict) or not isinstance(value, (bool, int, float, str, list)):
+        # (YAML also reads dates, timestamps and !!binary: none is a parameter type)
+        raise CtlError(UNREACHABLE, f'value {text!r} is not a number, string, boolean or list '
+                                    f'(YAML reads it as {type(value).__name__})')
+    if isinstance(value, list) and not all(isinstance(v, (bool, int, float, str)) for v in value):
+        raise CtlError(UNREACHABLE, f'value {text!r}: a list must hold numbers, strings or booleans')
     return value
 
 
@@ -351,10 +358,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         ours, ros = full, ['contact_state_ctl']
     args = build_parser().parse_args(ours)
     try:
-        return run(args, ros, sys.stdout)
+        code = run(args, ros, sys.stdout)
+        sys.stdout.flush()   # a closed pipe on standard output shows here, not at exit
+        return code
     except CtlError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return exc.code
+    except BrokenPipeError:   # (contact_state_ctl task | head -1): quietly, as the other tools
+        _quiet_stdout()
+        return BROKEN_PIPE
     except KeyboardInterrupt:
         return 130
 

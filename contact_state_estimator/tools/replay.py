@@ -30,6 +30,8 @@ from . import ACCEPT_PARTIAL, check_output_path, check_picture_path, exit_code
 from .timeline import Timeline
 
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
+#: --output names that mean standard output.
+STDOUT_NAMES = ('-', '/dev/stdout')
 #: Publish mode: the accepted speed factors (a factor of 1e-300 would sleep for ever).
 RATE_MIN, RATE_MAX = 1e-3, 1e3
 #: Publish mode: the default of ``--delay``, seconds to wait after a subscriber appears, for
@@ -268,7 +270,10 @@ def build_parser() -> argparse.ArgumentParser:
                              'configuration test narrows each sample\'s compatible set (the fused column)')
     parser.add_argument('--no-tracking', action='store_true',
                         help='no tracker: the estimate columns stay empty (the fused set is still given)')
-    parser.add_argument('--output', help='per-sample results: OUT.csv or OUT.jsonl')
+    parser.add_argument('--output', help='per-sample results: OUT.csv or OUT.jsonl, or - (or /dev/stdout) for '
+                                         'standard output with --format (the summary then goes to standard error)')
+    parser.add_argument('--format', choices=('csv', 'jsonl'),
+                        help='the format of --output (default: from its suffix; needed for - and /dev/stdout)')
     parser.add_argument('--plot', help='timeline PNG: situations against time')
     parser.add_argument('--progress', action=argparse.BooleanOptionalAction, default=None,
                         help='progress bar (default: when standard error is a terminal)')
@@ -322,17 +327,22 @@ def run(args: argparse.Namespace) -> int:
         values['tracking.enabled'] = False
     estimator = Estimator(build_config(values))
     fusion = Fusion(estimator.config.task, fusion_settings(estimator.config.values))
-    suffix = Path(args.output).suffix if args.output else ''
+    to_stdout = args.output in STDOUT_NAMES
+    suffix = f'.{args.format}' if args.format else (Path(args.output).suffix if args.output and not to_stdout else '')
     if args.output and suffix not in OUTPUT_SUFFIXES:
-        raise InputError(f'--output: {args.output!r} must end in .csv or .jsonl')
+        raise InputError(f'--output: {args.output!r} must end in .csv or .jsonl' if not to_stdout else
+                         f'--output {args.output}: give --format csv or --format jsonl')
     if args.plot:
         check_picture_path(args.plot, '--plot')   # before the work, not after it
-    if args.output:
+    if args.output and not to_stdout:
         check_output_path(args.output, '--output')
+    report = sys.stderr if to_stdout else sys.stdout   # (standard output holds the rows)
     timeline = Timeline(estimator.config.task.situation_names) if args.plot else None
     poses = read_poses(args.bag, args.pose_topic, args.accept_partial) if args.pose_topic else None
     with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
-        if args.output:
+        if to_stdout:
+            summary = replay(bag, estimator, _Writer(sys.stdout, suffix), timeline, args.progress, fusion, poses)
+        elif args.output:
             with open_output(args.output, 'per-sample results', newline='') as handle:
                 summary = replay(bag, estimator, _Writer(handle, suffix), timeline, args.progress, fusion, poses)
         else:
@@ -343,14 +353,15 @@ def run(args: argparse.Namespace) -> int:
     print(f'{args.bag} {topic}: {summary.samples} samples, {summary.classified} classified, '
           f'{summary.skipped["non_finite"]} non-finite, '
           f'{summary.skipped["frame_mismatch"]} in another frame, '
-          f'{summary.empty} with no compatible situation, {summary.uninformative} uninformative')
+          f'{summary.empty} with no compatible situation, {summary.uninformative} uninformative', file=report)
     if poses is not None:
         print(f'{args.pose_topic}: {summary.poses} poses used, {summary.bad_poses} not finite; '
-              f'configuration filtered {summary.configuration_used} samples')
+              f'configuration filtered {summary.configuration_used} samples', file=report)
     if fusion.tracker is not None:
         tracker = fusion.tracker
-        print(f'estimate: {summary.estimate_changes} changes; at the end {tracker.names[tracker.estimate]} '
-              f'(probability {tracker.probability:.3f})')
+        print(f'estimate: {summary.estimate_changes} changes; at the end '
+              f'{tracker.estimate_name or "none (no situation compatible)"} '
+              f'(probability {tracker.probability:.3f})', file=report)
     return 0
 
 

@@ -12,11 +12,12 @@ from pathlib import Path
 import sys
 from typing import Any, Sequence, TextIO
 
+from tqdm import tqdm
 import yaml
 
 from ..errors import TaskError
 from ..io.textfiles import open_output
-from ..tasks.enumeration import exactly, feasible_situations, reachable_contacts
+from ..tasks.enumeration import candidate_count, exactly, feasible_situations, reachable_contacts
 from ..tasks.geometric import TOP_KEYS, parse_scene
 from ..tasks.taskfile import parse_yaml, read_text
 from ..tasks.validation import Where
@@ -33,7 +34,11 @@ def _sizes(situations: Sequence[tuple[str, ...]]) -> str:
     return ', '.join(f'{n} of {k}' for k, n in sorted(by_size.items()))
 
 
-def enumerate_task(path: str, max_contacts: int, out: TextIO) -> dict[str, Any]:
+#: Most contact sets one enumeration may test.
+MAX_CANDIDATES = 20_000
+
+
+def enumerate_task(path: str, max_contacts: int, out: TextIO, progress: bool = True) -> dict[str, Any]:
     """The generated geometric task (as a dict); the report goes to ``out``."""
     source = str(path)
     data = parse_yaml(read_text(path), source)
@@ -43,7 +48,14 @@ def enumerate_task(path: str, max_contacts: int, out: TextIO) -> dict[str, Any]:
     _, scene = parse_scene(top, where)
     contacts, solver = reachable_contacts(scene)
     names = [c.name for c in contacts]
-    situations = feasible_situations(solver, names, max_contacts)
+    most = candidate_count(len(names), max_contacts)
+    if most > MAX_CANDIDATES:   # bounded up front, before seconds or hours of solving
+        fits = max(k for k in range(len(names) + 1) if candidate_count(len(names), k) <= MAX_CANDIDATES)
+        raise TaskError(f'{source}: {len(names)} reachable contacts and --max-contacts {max_contacts} would test up '
+                        f'to {most} contact sets (at most {MAX_CANDIDATES}): use --max-contacts {fits} or less')
+    with tqdm(total=most - len(names), desc='situations', unit=' sets', disable=not progress or None,
+              file=out, leave=False, mininterval=2.0, delay=2.0) as bar:   # (shown past 2 s)
+        situations = feasible_situations(solver, names, max_contacts, bar.update)
     exact = [s for s in situations if exactly(solver, s, [n for n in names if n not in s])]
     print(f'{source}: {len(contacts)} reachable basic contacts; {len(situations)} feasible situations of up to '
           f'{max_contacts} contacts ({_sizes(situations)}); {len(exact)} of them also happen with no other '

@@ -190,3 +190,52 @@ def test_a_process_the_tests_start_prints_its_stacks_if_it_crashes():
     assert proc.returncode == -signal.SIGSEGV, proc.returncode
     assert 'Fatal Python error: Segmentation fault' in proc.stderr, proc.stderr[-2000:]
     assert 'most recent call first' in proc.stderr and 'line 2' in proc.stderr, proc.stderr[-2000:]
+
+
+def _start(extra: tuple[str, ...] = ()) -> subprocess.Popen[str]:
+    return subprocess.Popen([str(SCRIPT), '--ros-args', '-p', f'task_file:={ROOT / "config/tasks/block_in_corner.yaml"}',
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _ends(proc: subprocess.Popen[str], which: int, timeout: float = 10.0) -> tuple[int, str, float]:
+    begun = time.monotonic()
+    proc.send_signal(which)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return proc.returncode, out or '', time.monotonic() - begun
+
+
+@pytest.mark.parametrize('which', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('delay', [0.3, 1.0, 2.0, 4.0])
+def test_a_signal_at_any_moment_of_the_start_ends_the_node_with_exit_0(which, delay):
+    """While Python imports, rclpy starts, the task loads or the node serves: exit 0, no traceback, no
+    'cannot start' (a SIGTERM used to exit 1 with 'rclpy.init() has not been called')."""
+    proc = _start()
+    time.sleep(delay)
+    code, out, _ = _ends(proc, which)
+    assert code == 0, (code, out[-2000:])
+    assert 'Traceback' not in out and 'cannot start' not in out, out[-2000:]
+
+
+def test_a_sigterm_during_a_task_reload_ends_the_node_at_once(tmp_path):
+    """The reload of a slow task (the peg: seconds) runs in the main thread; the signal ends it there."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    proc = _start()
+    context = new_context()
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        probe = Probe(context, executor)
+        client = probe.node.create_client(SetParameters, '/contact_state_estimator/set_parameters')
+        assert client.wait_for_service(timeout_sec=20.0)
+        peg = Parameter('task_file', value=str(ROOT / 'config/tasks/peg_in_hole.yaml')).to_parameter_msg()
+        client.call_async(SetParameters.Request(parameters=[peg]))
+        probe.spin_until(lambda: False, 1.0)   # the request is out; the node is loading the peg
+        code, out, took = _ends(proc, signal.SIGTERM)
+    finally:
+        close_context(context, executor)
+    assert code == 0 and 'Traceback' not in out, (code, out[-2000:])
+    assert took < 3.0, took   # (not the load's seconds: a hang guard, not a timing; see the closing notes)

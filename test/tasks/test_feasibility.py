@@ -143,8 +143,7 @@ def test_pairs_the_enumeration_refuses_have_no_pose(case):
 def test_the_enumeration_of_the_plain_corner():
     data = yaml.safe_load((ROOT / 'config' / 'examples' / 'block_in_plain_corner.yaml').read_text())
     out = enumerated(data, max_contacts=4)
-    assert sorted(out['basic_contacts']) == ['moving_v0_on_floor_e2', 'moving_v0_on_wall_e1', 'moving_v1_on_floor_e2',
-                                             'moving_v3_on_wall_e1']
+    assert sorted(out['basic_contacts']) == ['v0_floor', 'v0_wall', 'v1_floor', 'v3_wall']   # short, unique
     assert len(out['situations']) == 16   # every subset of the four: the drawn pose has them all at once
 
 
