@@ -84,9 +84,49 @@ def _compile(numba: Any, function: Any, signature: Any) -> Any:
         return numba.njit(signature)(function)
 
 
+#: The sources of every compiled function: numba's cache checks only the file a function is in, not the files of
+#: the functions it calls, so its cache is cleared when any of these changes (:func:`clear_stale_cache`).
+SOURCES = ('compiled/inner_loops.py', 'compiled/message_path.py', 'ros/compiled_input.py')
+
+
+def clear_stale_cache() -> None:
+    """Remove numba's cached machine code of this package when any compiled source changed since it was made.
+
+    A compiled loop that calls a function of another file (the input loop calls the message path, which
+    calls the inner loops) would else keep the old callee's code after an update.  Best effort: a cache
+    folder that cannot be written is left alone.
+    """
+    import hashlib
+    from pathlib import Path
+
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        try:
+            digest.update((package / name).read_bytes())
+        except OSError:
+            return
+    folders = [package / 'compiled' / '__pycache__', package / 'ros' / '__pycache__']
+    stamp = folders[0] / 'compiled_sources.sha256'
+    try:
+        if stamp.read_text() == digest.hexdigest():
+            return
+    except OSError:
+        pass
+    try:
+        for folder in folders:
+            for cached in list(folder.glob('*.nbi')) + list(folder.glob('*.nbc')):
+                cached.unlink()
+        folders[0].mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:
+        pass
+
+
 def _load() -> tuple[Loops | None, str]:
     if os.environ.get(ENV, '').strip().lower() in OFF:
         return None, f'numpy ({ENV}={os.environ[ENV]})'
+    clear_stale_cache()
     try:
         import numba
     except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version

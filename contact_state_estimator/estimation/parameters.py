@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import math
 from typing import Any, Mapping, Sequence
 
-from ..errors import shown
+from ..errors import TaskError, shown
 from .sensor import PLANES
 
 #: Largest accepted epsilon component (a sanity bound).
@@ -154,6 +154,47 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
 )
 SPECS: dict[str, ParameterSpec] = {p.name: p for p in PARAMETERS}
 DEFAULTS: dict[str, Any] = {p.name: p.default for p in PARAMETERS}
+
+
+#: Parameters of earlier versions, and what replaced them (a params file that sets one is refused, not ignored).
+REMOVED = {'tracking.leak': 'the tracker\'s likelihood is now a model of the measurement: tracking.outlier_rate '
+                            '(a sample that rules a situation out keeps this likelihood)',
+           'tracking.contact_penalty': 'the preference for fewer contacts now follows from tracking.force_scale '
+                                       '(N, docs/tracking.md)'}
+#: Parameters that rclpy declares on every node, or that it reads itself.
+ROS_OWN = ('use_sim_time', 'start_type_description_service')
+ROS_OWN_PREFIXES = ('qos_overrides.',)
+
+
+def unknown_reason(name: str) -> str:
+    """'' when ``name`` is one of the node's parameters (or rclpy's own), else why a file must not set it."""
+    if name in SPECS or name in ROS_OWN or name.startswith(ROS_OWN_PREFIXES):
+        return ''
+    if name in REMOVED:
+        return f'{name} is no longer a parameter: {REMOVED[name]}'
+    close = sorted(SPECS, key=lambda known: _distance(name, known))[0]
+    return f'{name} is not a parameter of this node (did you mean {close}? contact_state_estimator --help lists them)'
+
+
+def check_names(values: Mapping[str, Any], source: str) -> None:
+    """TaskError naming ``source`` and the first name in ``values`` that the node does not know.
+
+    A params file's setting that the node would silently ignore is refused instead.
+    """
+    for name in values:
+        reason = unknown_reason(name)
+        if reason:
+            raise TaskError(f'{source}: {reason}')
+
+
+def _distance(a: str, b: str) -> int:
+    """Levenshtein distance (the nearest known name, for a typo's hint)."""
+    row = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        previous, row[0] = row[0], i
+        for j, cb in enumerate(b, 1):
+            previous, row[j] = row[j], min(row[j] + 1, row[j - 1] + 1, previous + (ca != cb))
+    return row[-1]
 
 
 def _is_number(value: object) -> bool:

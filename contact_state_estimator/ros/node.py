@@ -61,6 +61,7 @@ from ..estimation.parameters import (
     SPECS,
     ParameterSpec,
     help_table,
+    unknown_reason,
     validate_value,
 )
 from ..estimation.sample_step import SampleStep, Tracked
@@ -294,6 +295,10 @@ class ContactStateEstimatorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         for spec in PARAMETERS:
             self.declare_parameter(spec.name, spec.default, descriptor(spec))
+        for name in self._parameter_overrides:   # a name the node does not know is an error, not ignored
+            reason = unknown_reason(name)
+            if reason:
+                raise TaskError(reason)
         values = self._values()
         for name, value in values.items():     # a bad start value gets the same message as a bad set
             reason = validate_value(name, value)

@@ -6,9 +6,11 @@ import os
 from pathlib import Path
 import re
 import sys
-from typing import Callable
+from typing import Any, Callable
 
 from ..errors import BagError, InputError, TaskError
+from ..estimation.parameters import check_names
+from ..io.paramsfile import load_params_file
 
 #: Exit codes: bad input (a file, key or value, named on standard error) ...
 BAD_INPUT = 2
@@ -24,6 +26,13 @@ ACCEPT_PARTIAL = ('use what can be read of a corrupt or truncated bag (skipping 
 
 #: Picture formats the tools write (matplotlib picks the format from the suffix).
 PICTURE_SUFFIXES = ('.png', '.pdf', '.svg')
+
+
+def checked_params_file(path: str) -> dict[str, Any]:
+    """A params file's values for the node; TaskError if it names a parameter the node does not know."""
+    values = load_params_file(path)
+    check_names(values, path)
+    return values
 
 
 def check_output_path(path: str, option: str) -> Path:

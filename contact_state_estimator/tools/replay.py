@@ -24,9 +24,8 @@ from ..estimation.estimator import OK, STATUS_NAMES, Estimator, build_config
 from ..estimation.fusion import Fusion, fusion_settings
 from ..estimation.poses import planar_pose
 from ..io.bags import PoseTrack, WrenchBag, WrenchChunk, read_poses
-from ..io.paramsfile import load_params_file
 from ..io.textfiles import open_output
-from . import ACCEPT_PARTIAL, check_output_path, check_picture_path, exit_code
+from . import ACCEPT_PARTIAL, check_output_path, check_picture_path, checked_params_file, exit_code
 from .timeline import Timeline
 
 OUTPUT_SUFFIXES = ('.csv', '.jsonl')
@@ -123,6 +122,7 @@ class _Poses:
                 continue
             fusion.set_pose(pose, float(track.stamp[k]))
             summary.poses += 1
+
 
 
 def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timeline: Timeline | None,
@@ -318,7 +318,7 @@ def run(args: argparse.Namespace) -> int:
         with WrenchBag(args.bag, args.topic, accept_partial=args.accept_partial) as bag:
             return publish(bag, args.publish, None if args.as_fast_as_possible else args.rate, args.wait,
                            sys.stdout, delay=args.delay)
-    values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
+    values: dict[str, Any] = checked_params_file(args.params_file) if args.params_file else {}
     if args.task:
         values['task_file'] = args.task
     if not values.get('task_file'):

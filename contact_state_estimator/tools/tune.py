@@ -27,9 +27,8 @@ from ..estimation.parameters import validate_value
 from ..estimation.sensor import PLANES, SensorModel
 from ..geometry.cones import FloatArray
 from ..io.bags import WrenchBag
-from ..io.paramsfile import load_params_file
 from ..io.textfiles import csv_records, open_text, write_text
-from . import ACCEPT_PARTIAL, check_picture_path, describe, exit_code
+from . import ACCEPT_PARTIAL, check_picture_path, checked_params_file, describe, exit_code
 
 #: The time base of bags, everywhere in the tools: the timeline, estimate windows, sweep labels.
 BAG_TIME_BASE = "the first message's header stamp (log-time order)"
@@ -45,6 +44,7 @@ class Recording:
     force: FloatArray     #: (n, 3)
     torque: FloatArray    #: (n, 3)
     time_base: str        #: what the times count from
+
 
 
 def _sorted(times: FloatArray, force: FloatArray, torque: FloatArray, base: str,
@@ -116,7 +116,7 @@ def _sensor_settings(args: argparse.Namespace, values: dict[str, Any]) -> Sensor
 
 def estimate(args: argparse.Namespace, out: TextIO) -> int:
     """The ``estimate`` command: the report to standard error, the params file to -o or standard output."""
-    values = load_params_file(args.params_file) if args.params_file else {}
+    values = checked_params_file(args.params_file) if args.params_file else {}
     sensor = _sensor_settings(args, values)
     if not 0 < args.quantile <= 1:
         raise TaskError(f'--quantile must be in (0, 1], got {args.quantile}')
@@ -336,7 +336,7 @@ def recommend(rows: list[SweepRow]) -> tuple[SweepRow | None, str]:
 
 def sweep(args: argparse.Namespace, out: TextIO) -> int:
     """The ``sweep`` command."""
-    values: dict[str, Any] = load_params_file(args.params_file) if args.params_file else {}
+    values: dict[str, Any] = checked_params_file(args.params_file) if args.params_file else {}
     if args.task:
         values['task_file'] = args.task
     if not values.get('task_file'):

@@ -88,7 +88,15 @@ def test_an_unsolved_cell_does_not_filter_a_superset_of_the_true_set(task):
 def test_a_failing_solve_is_reported_and_the_worker_goes_on():
     errors: list[BaseException] = []
 
-    class Broken:
+    class Broken:   # a test whose every solve fails
+        coarse = property(lambda self: self)
+
+        def cell_of(self, pose):
+            return (0, 0, 0)
+
+        def cached(self, pose):
+            return None
+
         def compatible(self, pose):
             raise RuntimeError('no')
 

@@ -587,3 +587,15 @@ def test_a_parameter_set_keeps_the_caches_of_the_same_task_and_a_new_task_file_d
     assert set(reloaded.encoder._middles) == set(fresh.encoder._middles)
     assert set(reloaded.estimator._minimal_of) == set(fresh.estimator._minimal_of)
     assert marker not in reloaded.encoder._middles and b'marker' not in reloaded.estimator._minimal_of
+
+
+def test_a_wrench_that_overflows_in_the_task_frame_is_non_finite_on_both_paths(ros):
+    """A sensor 1.4 km off with a force of 1e306: the torque about O overflows.  Counted as non-finite, not
+    published with NaN and counted empty; the classify service says so too."""
+    node, probe = start(ros, sensor_pose=[1000.0, 1000.0, 0.3])
+    before = node.stats.non_finite
+    results = send(node, probe, [wrench_msg([1e306, 1e306, 0.0], [0.0, 0.0, 0.0], 'block', sec=3)])
+    assert results == [] and node.stats.non_finite == before + 1 and node.stats.empty == 0
+    client = probe.node.create_client(Classify, '/contact_state_estimator/classify')
+    answer = probe.call(client, Classify.Request(wrench=wrench_msg([1e306, 1e306, 0.0], [0.0, 0.0, 0.0], 'block')))
+    assert 'NaN or inf' in answer.error

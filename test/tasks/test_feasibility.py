@@ -90,7 +90,10 @@ def sampled_poses(name: str, members: tuple[str, ...]) -> list:
     situation, not once per test.
     """
     rng = np.random.default_rng(zlib.crc32(f'{name}:{"+".join(members)}'.encode()))
-    return Model(enumerated_task(name)).poses(list(members), rng, attempts=ATTEMPTS)
+    model = Model(enumerated_task(name))
+    found = model.poses(list(members), rng, attempts=ATTEMPTS)
+    # a sliver of poses (two contacts that hold together at few angles): twice as many starts more
+    return found or model.poses(list(members), rng, attempts=2 * ATTEMPTS)
 
 
 # The tests of one task share its sampled poses: under pytest-xdist (--dist loadgroup) they run on one worker.

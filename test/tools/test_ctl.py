@@ -185,3 +185,25 @@ def test_value_parsing_and_showing():
         with pytest.raises(CtlError):
             parse_value(bad)
     assert show(np.array([0.0, 1.5])) == '[0.0, 1.5]' and show('xy') == 'xy' and show(0.25) == '0.25'
+
+
+@pytest.mark.parametrize('value', ['!!binary aGVsbG8=', '2001-12-14', '2001-12-14T21:59:43Z', '[1, x]'])
+def test_values_yaml_reads_as_no_parameter_type_are_one_line_errors(value):
+    """YAML dates, timestamps and binaries are no parameter type: one line and exit 2 (no traceback), before
+    any node is asked."""
+    from contact_state_estimator.tools.ctl import CtlError, parse_value
+    with pytest.raises(CtlError) as raised:
+        parse_value(value)
+    assert raised.value.code == 2 and '\n' not in str(raised.value)
+    done = ctl('--timeout', '1', 'param', 'set', 'frame_id', value)
+    assert done.returncode == 2 and 'Traceback' not in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_closed_pipe_ends_quietly_with_141(node_process, stream):
+    for args in (('task',), ('echo', '--count', '2000')):
+        proc = subprocess.Popen(f'{BIN / "contact_state_ctl"} {" ".join(args)} {" ".join(ROS)} | head -1',
+                                shell=True, executable='/bin/bash', stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        out, err = proc.communicate(timeout=60)
+        assert 'Traceback' not in err and 'BrokenPipe' not in err, (args, err)
+        assert len(out.splitlines()) == 1

@@ -240,3 +240,21 @@ def test_the_timeline_gets_an_estimate_row(tmp_path):
     runs = [estimator.names[j] for a, b, j in timeline.estimates if b - a >= 0.05]
     assert [name for k, name in enumerate(runs) if k == 0 or name != runs[k - 1]] == [
         'free', 'v1_on_floor', 'bottom_on_floor', 'seated']
+
+
+@pytest.mark.parametrize('target', ['-', '/dev/stdout'])
+@pytest.mark.parametrize('fmt', ['csv', 'jsonl'])
+def test_the_rows_can_go_to_standard_output(capsys, target, fmt):
+    assert main([str(SEQUENCE), '--task', TASK, '--topic', '/wrench', '--output', target, '--format', fmt,
+                 '--no-progress']) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert len(lines) == 2400 + (fmt == 'csv')   # the rows alone; the summary went to standard error
+    if fmt == 'jsonl':
+        assert json.loads(lines[0])['status'] == 'ok'
+    assert '2400 samples' in captured.err
+
+
+def test_standard_output_needs_a_format(capsys):
+    assert main([str(SEQUENCE), '--task', TASK, '--topic', '/wrench', '--output', '-', '--no-progress']) == 2
+    assert 'give --format csv or --format jsonl' in capsys.readouterr().err
