@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 MSGS   := $(wildcard contact_state_msgs/msg/*.msg contact_state_msgs/srv/*.srv) \
           contact_state_msgs/CMakeLists.txt contact_state_msgs/package.xml scripts/build_interfaces.py
 
-.PHONY: demo test lint bench bench-long venv clean
+.PHONY: demo test lint bench bench-long colcon venv clean
 
 venv: $(STAMP)
 
@@ -38,8 +38,12 @@ bench-long: $(STAMP)
 	$(BIN)/python benchmarks/bench.py --long
 
 lint: $(STAMP)
-	$(BIN)/ruff check contact_state_estimator test setup.py docs benchmarks scripts
+	$(BIN)/ruff check contact_state_estimator test setup.py docs benchmarks scripts launch
 	$(BIN)/mypy contact_state_estimator
+
+# Both packages built with colcon against the wheels, into ./ws (docs/development.md).
+colcon: $(STAMP)
+	scripts/colcon_build.sh ws
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -25,6 +25,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
         *config_files(),
     ],
     install_requires=['setuptools', 'numpy', 'shapely>=2,<3', 'PyYAML'],

@@ -35,15 +35,11 @@ PY = f'python{sys.version_info.major}.{sys.version_info.minor}'
 
 @pytest.fixture(scope='module')
 def install(tmp_path_factory) -> Path:
-    """``colcon build --paths contact_state_msgs .`` into a fresh workspace; returns install/."""
+    """The documented command, ``scripts/colcon_build.sh WORKSPACE`` (docs/development.md); returns install/."""
     ws = tmp_path_factory.mktemp('colcon_ws')
-    prefix = sys.prefix
-    env = {**os.environ, 'AMENT_PREFIX_PATH': prefix, 'CMAKE_PREFIX_PATH': prefix, 'VIRTUAL_ENV': prefix,
-           'PATH': f'{Path(sys.executable).parent}{os.pathsep}{os.environ.get("PATH", "")}'}
-    command = [str(COLCON), '--log-base', str(ws / 'log'), 'build', '--build-base', str(ws / 'build'),
-               '--install-base', str(ws / 'install'), '--paths', str(ROOT / 'contact_state_msgs'), str(ROOT),
-               '--cmake-args', f'-DCMAKE_PROJECT_INCLUDE={ROOT / "scripts" / "colcon_wheels_fixup.cmake"}']
-    result = subprocess.run(command, cwd=ws, env=env, capture_output=True, text=True, timeout=1200)
+    env = {**os.environ, 'VENV': sys.prefix}
+    result = subprocess.run([str(ROOT / 'scripts' / 'colcon_build.sh'), str(ws)], cwd=ws, env=env,
+                            capture_output=True, text=True, timeout=1200)
     assert result.returncode == 0, (result.stdout + result.stderr)[-4000:]
     for package in PACKAGES:
         assert f'Finished <<< {package}' in result.stdout
@@ -78,6 +74,8 @@ def test_install_holds_both_packages(install):
     env = sourced(install)
     share = install / 'contact_state_estimator' / 'share' / 'contact_state_estimator'
     assert (share / 'package.xml').exists()
+    assert (install / 'setup.bash').exists() and (install / 'setup.sh').exists()   # colcon-bash
+    assert (share / 'launch' / 'contact_state_estimator.launch.py').exists()
     assert (share / 'config' / 'tasks' / 'block_in_corner.yaml').exists()
     msgs = install / 'contact_state_msgs'
     assert (msgs / 'share' / 'contact_state_msgs' / 'msg' / 'ContactSituations.msg').exists()

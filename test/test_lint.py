@@ -21,7 +21,7 @@ def _tool(name: str) -> list[str]:
 
 
 def test_ruff():
-    result = subprocess.run([*_tool('ruff'), 'check', 'contact_state_estimator', 'test', 'setup.py', 'docs', 'benchmarks', 'scripts'],
+    result = subprocess.run([*_tool('ruff'), 'check', 'contact_state_estimator', 'test', 'setup.py', 'docs', 'benchmarks', 'scripts', 'launch'],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 
