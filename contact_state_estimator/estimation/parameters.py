@@ -81,8 +81,8 @@ class ParameterSpec:
 PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('task_file', '', 'Task YAML file (required). Relative paths resolve against the working '
                   'directory, then the installed share/contact_state_estimator/config/tasks. Changing it '
-                  'loads and validates the new file in the background; a bad one is refused and the old '
-                  'task stays.'),
+                  'loads and validates the new file before the set is answered (the wrench path goes on '
+                  'with the old task meanwhile); a bad one is refused and the old task stays.'),
     ParameterSpec('epsilon.fx', 0.0625, 'Half-width of the resolution box on fx, in the sensor axes (must '
                   'cover noise and drift too)', 'N', 0.0, EPSILON_MAX, True),
     ParameterSpec('epsilon.fy', 0.0625, 'Half-width of the resolution box on fy, in the sensor axes', 'N',

@@ -15,7 +15,7 @@ import pytest
 from rclpy.parameter import Parameter
 from ros_helpers import start, wrench_msg
 
-from contact_state_estimator.estimation.parameters import PARAMETERS, SPECS, ParameterSpec
+from contact_state_estimator.estimation.parameters import PARAMETERS, ParameterSpec
 
 #: What a set may not change at runtime (read-only) or what the fuzz leaves alone (a file path that exists).
 SKIPPED = {'task_file', 'realtime.cpu_wakeup_latency_us'}

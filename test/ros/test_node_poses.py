@@ -27,6 +27,16 @@ def wait_cell(node, timeout: float = 20.0) -> bool:
     return node._poses.cells.wait_for(test, pose, timeout)
 
 
+def until(done, timeout: float = 10.0) -> bool:
+    """Poll ``done`` every 0.2 ms (a condition no executor event announces)."""
+    deadline = time.monotonic() + timeout
+    while not done():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.0002)
+    return True
+
+
 def stamp(t: float) -> tuple[int, int]:
     ns = round((T0 + t) * 1e9)
     return ns // 10**9, ns % 10**9
@@ -62,7 +72,10 @@ def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
     try:
         keep = np.arange(0, len(seq.stamps), 4)
         for n, k in enumerate(keep):
-            clock['t'] = float(seq.stamps[k])
+            clock['t'] = t = float(seq.stamps[k])
+            # as from a robot whose pose and wrench streams share one clock: the wrench of time t goes out once
+            # the node holds a pose of time t (the test's own threads share one GIL with the node's)
+            assert until(lambda t=t: (node._poses._latest or (0, 0, 0.0))[2] >= T0 + t - 1e-6), 'no pose of time t'
             fx, fy, tau = seq.wrenches[k]
             send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(float(seq.stamps[k])))])
             if n % 25 == 0:

@@ -192,7 +192,7 @@ def test_a_process_the_tests_start_prints_its_stacks_if_it_crashes():
     assert 'most recent call first' in proc.stderr and 'line 2' in proc.stderr, proc.stderr[-2000:]
 
 
-def _start(extra: tuple[str, ...] = ()) -> subprocess.Popen[str]:
+def _popen(extra: tuple[str, ...] = ()) -> subprocess.Popen[str]:
     return subprocess.Popen([str(SCRIPT), '--ros-args', '-p', f'task_file:={ROOT / "config/tasks/block_in_corner.yaml"}',
                              *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -213,7 +213,7 @@ def _ends(proc: subprocess.Popen[str], which: int, timeout: float = 10.0) -> tup
 def test_a_signal_at_any_moment_of_the_start_ends_the_node_with_exit_0(which, delay):
     """While Python imports, rclpy starts, the task loads or the node serves: exit 0, no traceback, no
     'cannot start' (a SIGTERM used to exit 1 with 'rclpy.init() has not been called')."""
-    proc = _start()
+    proc = _popen()
     time.sleep(delay)
     code, out, _ = _ends(proc, which)
     assert code == 0, (code, out[-2000:])
@@ -224,7 +224,7 @@ def test_a_sigterm_during_a_task_reload_ends_the_node_at_once(tmp_path):
     """The reload of a slow task (the peg: seconds) runs in the main thread; the signal ends it there."""
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
-    proc = _start()
+    proc = _popen()
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     try:
