@@ -266,10 +266,15 @@ def _tracking() -> Callable[[bool], list[str]]:
     return section_tracking
 
 
+def _payload() -> Callable[[bool], list[str]]:
+    from payload_bench import section_payload
+    return section_payload
+
+
 #: The library sections, by the name ``--sections`` takes (each a function of ``quick``, made on demand).
 SECTIONS: dict[str, Callable[[], Callable[[bool], list[str]]]] = {
     'single': lambda: section_single, 'batch': lambda: section_batch, 'scaling': lambda: section_scaling,
-    'derivation': lambda: section_derivation, 'tracking': _tracking}
+    'derivation': lambda: section_derivation, 'tracking': _tracking, 'payload': _payload}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,8 @@ import sys
 
 #: Every console script, and the subcommands whose own usage is worth a line.
 COMMANDS = [['contact_state_estimator'], ['contact_state_classify'], ['contact_state_replay'],
-            ['contact_state_tune', 'estimate'], ['contact_state_tune', 'sweep'], ['contact_state_plot'],
+            ['contact_state_tune', 'estimate'], ['contact_state_tune', 'sweep'], ['contact_state_tune', 'payload'],
+            ['contact_state_plot'],
             ['contact_state_situations'], ['contact_state_explicit'], ['contact_state_ctl'],
             ['contact_state_demo']]
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -122,6 +123,51 @@ def example_wrenches() -> str:
     return '\n'.join(lines) + '\n'
 
 
+#: The shipped payload recording: a 1 kg tool turned by +-0.3 rad about each axis with 4 pushes, the task plane
+#: vertical (zx), /wrench and /pose at 200 Hz for 6 s (docs/payload.md: contact_state_tune payload).
+PAYLOAD_BAG = ROOT / 'config' / 'examples' / 'turning_payload'
+PAYLOAD_SEED = 40
+
+
+def payload_recording() -> Any:
+    """The shipped payload recording's readings (estimation.payload_recording)."""
+    from contact_state_estimator.estimation.payload import Payload
+    from contact_state_estimator.estimation.payload_recording import turning_payload
+    truth = Payload(1.0, (0.012, -0.008, 0.06), (0.0, 0.0, -9.81), 'pose', (0.0, 0.0, 0.0, 1.0), 'zx', 0.0)
+    noise = (MINI45_EPS[0],) * 3 + (MINI45_EPS[2],) * 3
+    return turning_payload(truth, (0.4, -1.1, 2.5, 0.03, -0.02, 0.011), noise, seconds=6.0, rate=200.0, pushes=4,
+                           seed=PAYLOAD_SEED)
+
+
+def payload_bag_matches(path: Path) -> bool:
+    """Whether the shipped payload bag holds :func:`payload_recording` (by content)."""
+    from contact_state_estimator.io.bags import WrenchBag, read_poses
+    rec = payload_recording()
+    try:
+        with WrenchBag(path, '/wrench') as bag:
+            chunks = list(bag.chunks())
+        poses = read_poses(path, '/pose')
+    except Exception:  # noqa: BLE001 - any problem means: regenerate
+        return False
+    force = np.vstack([c.force for c in chunks])
+    torque = np.vstack([c.torque for c in chunks])
+    return force.shape == rec.force.shape and bool(np.allclose(force, rec.force, atol=1e-12)) and \
+        bool(np.allclose(torque, rec.torque, atol=1e-12)) and \
+        bool(np.allclose(poses.orientation, rec.orientation, atol=1e-12))
+
+
+def write_payload_bag(path: Path) -> None:
+    """The payload recording as a bag (io.bag_writer)."""
+    import shutil
+
+    from contact_state_estimator.io.bag_writer import write_recording
+    if path.exists():
+        shutil.rmtree(path)
+    rec = payload_recording()
+    write_recording(path, rec.times, rec.force, rec.torque, rec.orientation, start=float(T0), mcap=True,
+                    compress=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write (or with ``--check`` compare) every example file."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -139,9 +185,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.check:
         if not sequence_bag_matches(seq, SEQUENCE_BAG):
             stale.append(SEQUENCE_BAG)
+        if not payload_bag_matches(PAYLOAD_BAG):
+            stale.append(PAYLOAD_BAG)
     else:
         write_sequence_bag(seq, SEQUENCE_BAG)
         print(f'wrote {SEQUENCE_BAG.relative_to(ROOT)}')
+        write_payload_bag(PAYLOAD_BAG)
+        print(f'wrote {PAYLOAD_BAG.relative_to(ROOT)}')
     for path in stale:
         print(f'stale: {path.relative_to(ROOT)} (run scripts/make_examples.py)', file=sys.stderr)
     return 1 if stale else 0

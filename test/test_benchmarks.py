@@ -21,6 +21,8 @@ EXPECTED = {
     'scaling': ('## 3. Scaling',),
     'derivation': ('## 6. Geometric derivation', '| per_situation |'),
     'tracking': ('## 7. The current situation', '| filter |', '| rule |', '### Cost of one tracker step'),
+    'payload': ('## 8. Payload compensation', '| ±0.3 rad, 6 pushes, seed 0 |', 'free, compensated',
+                '`Payload.reading`'),
 }
 
 

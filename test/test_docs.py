@@ -60,6 +60,9 @@ QUOTED = {
     ('tools.md', 'replay config/examples/block_in_corner_sequence'): [
         'estimate: 13 changes; at the end seated (probability 0.999)'],
     ('tools.md', 'contact_state_classify'): ['48 rows, 48 classified'],
+    ('payload.md', 'tune payload config/examples/turning_payload'): [
+        'mass 1.00019 kg, centre of mass [0.012003, -0.00801417, 0.059989] m',
+        'conditioning: force system 6.87, torque system 12.4', '1014 samples used, 186 dropped as outliers'],
     ('node.md', 'replay ../shared/data/real/ur3_wrench_noforces.bag'): [
         '0 with no compatible situation, 2462 uninformative'],
 }

@@ -15,7 +15,7 @@ def test_the_docs_figures_are_made_and_every_image_the_docs_show_exists(tmp_path
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     made = {p.name for p in tmp_path.glob('*.png')}
-    assert made == {'block_in_corner_dual.png', 'sequence_timeline.png', 'sequence_sweep.png'}
+    assert made == {'block_in_corner_dual.png', 'sequence_timeline.png', 'sequence_sweep.png', 'payload_frames.png'}
     for name in made:
         height, width, _ = matplotlib.image.imread(tmp_path / name).shape
         assert width >= 600 and height >= 300

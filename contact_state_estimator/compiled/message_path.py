@@ -211,7 +211,7 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
     elif mode == NO_POSE_MODE:
         note = NOTE_NO_POSE
     else:
-        age = stamp - pose_f[slot]
+        age = stamp - pose_f[slot, 0]
         timeout = cfg_f[POSE_TIMEOUT]
         if not -timeout <= age <= timeout:
             note = NOTE_STALE
@@ -232,9 +232,10 @@ def classify_message(data: np.ndarray, n: int, cfg_f: np.ndarray, cfg_i: np.ndar
     values = (v0, v1, v2, v3, v4, v5)
     a, b, m = cfg_i[AXIS_A], cfg_i[AXIS_B], cfg_i[AXIS_N]
     sign = cfg_f[SIGN]
-    x = sign * (values[a] - cfg_f[BIAS + a])
-    y = sign * (values[b] - cfg_f[BIAS + b])
-    z = sign * (values[m] - cfg_f[BIAS + m])
+    # the payload's reading, then the bias (pose_f[slot, 1:]: written with the slot's pose; Estimator.in_plane)
+    x = sign * ((values[a] - pose_f[slot, 1 + a]) - cfg_f[BIAS + a])
+    y = sign * ((values[b] - pose_f[slot, 1 + b]) - cfg_f[BIAS + b])
+    z = sign * ((values[m] - pose_f[slot, 1 + m]) - cfg_f[BIAS + m])
     t = TO_TASK
     w0 = x * cfg_f[t] + y * cfg_f[t + 3] + z * cfg_f[t + 6]
     w1 = x * cfg_f[t + 1] + y * cfg_f[t + 4] + z * cfg_f[t + 7]

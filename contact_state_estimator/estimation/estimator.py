@@ -25,6 +25,7 @@ from ..tasks.paths import resolve_task_file
 from ..tasks.task import Task, validate_epsilon
 from ..tasks.taskfile import load_task
 from .parameters import DEFAULTS, as_floats, validate_value
+from .payload import NOTHING, Payload, Six, payload_of
 from .sensor import PLANES, SensorModel
 
 IntArray = NDArray[np.int8]
@@ -51,6 +52,7 @@ class EstimatorConfig:
     frame_id: str = ''
     bias_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bias_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    payload: Payload = field(default_factory=Payload)
     values: Mapping[str, Any] = field(default_factory=dict, compare=False)   #: every parameter, as given
 
     @property
@@ -90,8 +92,12 @@ def build_config(values: Mapping[str, Any], previous: EstimatorConfig | None = N
         task = (loader or load_task_file)(task_file)
     sensor = SensorModel(_triple(merged['sensor_pose']), int(merged['reaction_sign']), str(merged['plane']))
     eps = (float(merged['epsilon.fx']), float(merged['epsilon.fy']), float(merged['epsilon.tau']))
+    payload = payload_of(merged)
+    if payload.active and payload.source == 'fixed' and payload.fixed_reading() is None:
+        raise TaskError('payload.fixed_orientation must be a quaternion of nonzero length, got '
+                        f'{list(payload.fixed_orientation)}')
     return EstimatorConfig(task, task_file, eps, sensor, str(merged['frame_id']),
-                           _triple(merged['bias.force']), _triple(merged['bias.torque']), dict(merged))
+                           _triple(merged['bias.force']), _triple(merged['bias.torque']), payload, dict(merged))
 
 
 def load_task_file(name: str) -> Task:
@@ -143,6 +149,44 @@ class Estimator:
         self._to_task_flat = tuple(self._to_task_t.ravel().tolist())
         self._eps_list = self.eps.tolist()
         self._minimal_of: dict[bytes, BoolArray] = {}    # minimal is a function of the compatible set
+        #: What the sensor reads of the payload now (subtracted before the bias): the fixed orientation's, or
+        #: the latest pose's (:meth:`set_orientation`; nothing before the first). Replaced whole, never edited.
+        self.payload: Six = config.payload.fixed_reading() or NOTHING
+        self.orientation_known = not config.payload.from_pose
+        self._orientation: Sequence[float] | None = None   #: the latest usable one
+
+    def set_orientation(self, orientation: Sequence[float]) -> bool:
+        """The moving part's latest orientation (quaternion x, y, z, w, from a pose): the payload turns with it.
+
+        False (and the payload kept) for an unusable quaternion; True when taken or when there is nothing to do.
+        """
+        if not self.config.payload.from_pose:
+            return True
+        reading = self.config.payload.reading(orientation)
+        if reading is None:
+            return False
+        self.payload = reading
+        self._orientation = orientation
+        self.orientation_known = True
+        return True
+
+    def carry_orientation_from(self, other: Estimator) -> None:
+        """Start from ``other``'s latest orientation (a new parameter set must not drop the payload's)."""
+        if other._orientation is not None:
+            self.set_orientation(other._orientation)
+
+    def payload_rows(self, orientations: FloatArray) -> FloatArray:
+        """What the sensor reads of the payload at each of ``orientations`` (N, 4): (N, 6), offline.
+
+        Rows of unusable quaternions (and all rows without a pose-driven payload) are the current payload.
+        """
+        out = np.tile(np.asarray(self.payload, dtype=np.float64), (len(orientations), 1))
+        if self.config.payload.from_pose:
+            for k, q in enumerate(np.asarray(orientations, dtype=np.float64).tolist()):
+                reading = self.config.payload.reading(q)
+                if reading is not None:
+                    out[k] = reading
+        return out
 
     def warm_from(self, other: Estimator) -> None:
         """Start from a copy of ``other``'s cache of minimal sets when it serves the same task (else nothing).
@@ -152,6 +196,7 @@ class Estimator:
         """
         if other.task is self.task:
             self._minimal_of = dict(other._minimal_of)
+        self.carry_orientation_from(other)
 
     def likely_sets(self) -> list[tuple[BoolArray, BoolArray, bool]]:
         """The distinct (compatible, minimal, uninformative) of a spread of wrenches, their minimal sets cached.
@@ -195,10 +240,14 @@ class Estimator:
         """Whether a sample in ``frame_id`` is to be classified."""
         return not self.config.frame_id or frame_id == self.config.frame_id
 
-    def planar(self, force: FloatArray, torque: FloatArray) -> FloatArray:
-        """Sensor-axes planar wrenches ``(N, 3)``: bias removed, plane picked, sign applied."""
-        f = force - self._bias_force
-        t = torque - self._bias_torque
+    def planar(self, force: FloatArray, torque: FloatArray, payload: FloatArray | None = None) -> FloatArray:
+        """Sensor-axes planar wrenches ``(N, 3)``: payload and bias removed, plane picked, sign applied.
+
+        ``payload``: (N, 6) readings of the payload, one a row (default: the current one for all).
+        """
+        p = np.asarray(self.payload if payload is None else payload, dtype=np.float64).reshape(-1, 6)
+        f = (force - p[:, :3]) - self._bias_force
+        t = (torque - p[:, 3:]) - self._bias_torque
         out = np.empty((len(f), 3))
         out[:, :2] = f[:, self._force_axes]
         out[:, 2] = t[:, self._torque_axis]
@@ -206,13 +255,15 @@ class Estimator:
         return out
 
     def classify(self, force: ArrayLike, torque: ArrayLike, frames: Sequence[str] | None = None,
-                 eps: FloatArray | None = None) -> Classified:
+                 eps: FloatArray | None = None, payload: FloatArray | None = None) -> Classified:
         """A batch of raw readings ``(N, 3)`` each (sensor frame) with their frames.
 
         A sample is skipped (``NON_FINITE``) when any of its six components is
         not finite, used by the plane or not: a sensor that sends NaN is not
         to be trusted on the other axes.  ``eps`` overrides the configured
         epsilon (a checked array), as the classify service allows.
+        ``payload``: (N, 6) readings of the payload to subtract (default: the
+        current :attr:`payload` for every row; :meth:`payload_rows` makes them).
         """
         f = np.asarray(force, dtype=np.float64).reshape(-1, 3)
         t = np.asarray(torque, dtype=np.float64).reshape(-1, 3)
@@ -225,7 +276,7 @@ class Estimator:
             mismatch = np.fromiter((fr != self.config.frame_id for fr in frames), dtype=bool, count=n)
             status[mismatch] = FRAME_MISMATCH
         with np.errstate(invalid='ignore', over='ignore'):
-            planar = self.planar(f, t)
+            planar = self.planar(f, t, payload)
             wrench = planar @ self._to_task_t
         ok = status == OK
         flags = np.zeros((n, len(self.names)), dtype=bool)
@@ -280,9 +331,10 @@ class Estimator:
                 return NON_FINITE, math.nan, math.nan, math.nan, _NO_WRENCH, False
         a, b, n, sign = self._pick
         bias = self._bias_six
-        x = sign * (values[a] - bias[a])
-        y = sign * (values[b] - bias[b])
-        z = sign * (values[n] - bias[n])
+        payload = self.payload
+        x = sign * ((values[a] - payload[a]) - bias[a])
+        y = sign * ((values[b] - payload[b]) - bias[b])
+        z = sign * ((values[n] - payload[n]) - bias[n])
         t00, t01, t02, t10, t11, t12, t20, t21, t22 = self._to_task_flat
         wrench = (x * t00 + y * t10 + z * t20, x * t01 + y * t11 + z * t21, x * t02 + y * t12 + z * t22)
         if not math.isfinite(x + y + z + wrench[0] + wrench[1] + wrench[2]):   # overflow in the plane or frame

@@ -28,6 +28,7 @@ import numpy as np
 from ..geometry.cones import BoolArray, FloatArray
 from ..tasks.configuration import ConfigurationTest, PlanarPose, PoseBounds
 from ..tasks.task import Task
+from .payload import payload_of
 from .tracking import NONE, Tracker, TrackingSettings
 
 NO_GEOMETRY = 'the task has no part geometry (explicit form): configuration not used'
@@ -40,9 +41,14 @@ NO_ESTIMATE = 'no situation is compatible: no estimate'
 ESTIMATE_NOTES = ('', HELD, NO_ESTIMATE)
 
 
-def stale_note(timeout: float) -> str:
+#: Added to the stale note when the payload turns with the pose: it is compensated all the same.
+PAYLOAD_STALE = 'payload compensated with the latest orientation'
+
+
+def stale_note(timeout: float, payload_from_pose: bool = False) -> str:
     """The note of a sample whose latest pose is too far from it."""
-    return f'the latest pose is more than pose_timeout ({timeout:g} s) from the sample: configuration not used'
+    note = f'the latest pose is more than pose_timeout ({timeout:g} s) from the sample: configuration not used'
+    return f'{note}, {PAYLOAD_STALE}' if payload_from_pose else note
 
 
 def estimate_note_index(estimate: int, fused: BoolArray) -> int:
@@ -65,6 +71,7 @@ class FusionSettings:
     bounds: PoseBounds = PoseBounds(0.001, 0.01)
     pose_timeout: float = 0.1
     tracking: TrackingSettings | None = field(default_factory=TrackingSettings)   #: None: no tracker
+    payload_from_pose: bool = False   #: the payload turns with the pose (the stale note says it is compensated)
 
 
 @dataclass
@@ -101,7 +108,7 @@ def fusion_settings(values: Mapping[str, Any]) -> FusionSettings:
                                     (eps[0], eps[1], eps[2]), (float(pose[0]), float(pose[1]), float(pose[2])))
     return FusionSettings(PoseBounds(float(values.get('pose_uncertainty.position', 0.001)),
                                      float(values.get('pose_uncertainty.orientation', 0.01))),
-                          float(values.get('pose_timeout', 0.1)), tracking)
+                          float(values.get('pose_timeout', 0.1)), tracking, payload_of(values).from_pose)
 
 
 class Fusion:
@@ -118,7 +125,7 @@ class Fusion:
         self._latest: tuple[BoolArray | None, float, bool] | None = None
         self._reset = False
         self.poses = 0   #: poses set so far
-        self.stale = stale_note(settings.pose_timeout)
+        self.stale = stale_note(settings.pose_timeout, settings.payload_from_pose)
 
     def set_pose(self, pose: PlanarPose, stamp: float) -> None:
         """A measured pose (header stamp ``stamp``, s): solved here (cached per cell), then used by later samples."""

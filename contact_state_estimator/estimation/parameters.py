@@ -24,6 +24,10 @@ EPSILON_MAX = 1e6
 BIAS_MAX = 1e6
 #: Largest accepted sensor offset, m.
 POSE_MAX = 1e3
+#: Sanity bounds of the payload: kg, m (centre of mass), m/s^2 (each gravity component).
+PAYLOAD_MASS_MAX = 1e3
+COM_MAX = 10.0
+GRAVITY_MAX = 100.0
 #: Output modes.
 EVERY_SAMPLE, ON_CHANGE = 'every_sample', 'on_change'
 #: Longest frame_id (UTF-8 bytes): a message's frame_id longer than this is refused as malformed (io.cdr).
@@ -148,6 +152,19 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('tracking.outlier_rate', 0.01, 'Share of samples that say nothing about the situation '
                   '(outliers): a situation the sample rules out keeps this likelihood, against at most 1',
                   '', 0.0, 0.5, True),
+    ParameterSpec('payload.mass', 0.0, 'Mass of what the sensor carries (gripper and part), whose weight is '
+                  'subtracted from every reading as the tool turns (docs/payload.md); 0: no compensation', 'kg',
+                  0.0, PAYLOAD_MASS_MAX),
+    ParameterSpec('payload.centre_of_mass', [0.0, 0.0, 0.0], "The payload's centre of mass in the sensor frame",
+                  'm', -COM_MAX, COM_MAX, length=3),
+    ParameterSpec('gravity', [0.0, 0.0, -9.81], 'The gravity vector in the frame of the pose messages', 'm/s^2',
+                  -GRAVITY_MAX, GRAVITY_MAX, length=3),
+    ParameterSpec('payload.orientation_source', 'pose', "pose: the payload turns with the pose topic's "
+                  'orientation (none received yet: nothing is subtracted); fixed: payload.fixed_orientation, '
+                  'for a fixed mount without a pose stream', choices=('pose', 'fixed')),
+    ParameterSpec('payload.fixed_orientation', [0.0, 0.0, 0.0, 1.0], 'Quaternion [x, y, z, w] of the moving '
+                  'part in the pose frame, with payload.orientation_source fixed (normalised; not zero)', '',
+                  -1.0e3, 1.0e3, length=4),
     ParameterSpec('markers.enabled', False, 'Publish ~/markers (visualization_msgs/MarkerArray in the task '
                   "frame, at most 10 Hz): the parts, each contact's region and force cone coloured by whether it "
                   'belongs to the minimal set, and the measured force'),

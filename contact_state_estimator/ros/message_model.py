@@ -76,7 +76,7 @@ class MessageModel:
         self.subsets_t = np.ascontiguousarray(estimator._subsets_t, dtype=np.bool_)
         # The latest pose in two slots, written in turn (write_pose): flags, stamps, modes and the write count.
         self.pose = np.ones((2, s), dtype=np.bool_)
-        self.pose_f = np.zeros(2)
+        self.pose_f = np.zeros((2, 7))   #: per slot: the pose's stamp, then the payload's reading (6)
         self.pose_i = np.zeros(mp.POSE_I, dtype=np.int64)
         self._pose_lock = threading.Lock()   #: one writer at a time (the pose thread, its worker, load)
         self.task = np.frombuffer(_string(config.task.name), dtype=np.uint8).copy()
@@ -190,13 +190,14 @@ class MessageModel:
         latest = fusion.latest_pose
         with self._pose_lock:
             slot = 1 - int(self.pose_i[mp.ACTIVE] & 1)
+            self.pose_f[slot, 1:] = self.estimator.payload   # (the pose thread set it before, or it is fixed)
             if fusion.configuration is None:
                 self.pose_i[slot] = mp.NO_GEOMETRY_MODE
             elif latest is None:
                 self.pose_i[slot] = mp.NO_POSE_MODE
             else:
                 flags, stamp, coarse = latest
-                self.pose_f[slot] = stamp
+                self.pose_f[slot, 0] = stamp
                 if flags is None:
                     self.pose_i[slot] = mp.POSE_NO_FLAGS_MODE
                 else:

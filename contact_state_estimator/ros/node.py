@@ -876,15 +876,18 @@ class ContactStateEstimatorNode(Node):
     # -- tare --------------------------------------------------------------------------------
 
     def _feed_tare_one(self, six: Any) -> None:
+        p = self._snapshot.estimator.payload   # the bias is measured with the payload's weight removed
         with self._tare_lock:
             if self._tare is not None:
-                self._tare.add([six[:3]], [six[3:]])
+                self._tare.add([[six[0] - p[0], six[1] - p[1], six[2] - p[2]]],
+                               [[six[3] - p[3], six[4] - p[4], six[5] - p[5]]])
 
     def _feed_tare(self, batch: Classified, force: Any, torque: Any) -> None:
         keep = batch.status != FRAME_MISMATCH
+        p = np.asarray(self._snapshot.estimator.payload)
         with self._tare_lock:
             if self._tare is not None and keep.any():
-                self._tare.add(np.asarray(force)[keep], np.asarray(torque)[keep])
+                self._tare.add(np.asarray(force)[keep] - p[:3], np.asarray(torque)[keep] - p[3:])
 
     def _on_tare(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """Average the next tare.samples samples into the bias (blocks this thread, not the input)."""
@@ -1020,6 +1023,8 @@ class ContactStateEstimatorNode(Node):
                        f'{fusion.configuration.solved} pose cells solved ({cells.solved} by the worker, longest '
                        f'{cells.longest * 1e3:.1f} ms; {cells.dropped} requests superseded)'))
         values.append(('poses superseded (latest wins)', str(self._poses.superseded)))
+        estimator = self._snapshot.estimator
+        values.append(('payload', self._config.payload.describe(estimator.orientation_known)))
         status = DiagnosticStatus(
             level=bytes([level]), name=f'{self.get_name()}: classification', message=message,
             hardware_id=self._config.frame_id or self._config.task.name,

@@ -84,6 +84,7 @@ class PoseInput:
             self._warn('bad_pose', 'skipping a pose with NaN or inf values or a zero quaternion')
             return
         stamp = sec + nanosec * 1e-9
+        snapshot.estimator.set_orientation(seven[3:])   # the payload turns with the part (both paths read it)
         test = snapshot.fusion.configuration
         flags, coarse = self.cells.look_up(test, pose) if test is not None else (None, False)
         self._latest = (test, pose, stamp)

@@ -38,6 +38,11 @@ SHEETS = (1, -1)
 #: The dual axes: a wrench (fx, fy, tau) is the point (-fy, fx) / |tau|, in 1/m.
 X_LABEL = "x' = -fy/|tau|  (1/m)"
 Y_LABEL = "y' = fx/|tau|  (1/m)"
+#: Each panel's cell (inches; square, as the dual plane is drawn to scale), the title band above the grid,
+#: and the resolution: a panel of 3.5 in at 100 dpi keeps its plot at least ~250 px wide for any count.
+PANEL_INCHES = 3.5
+HEAD_INCHES = 0.9
+DPI = 100
 #: U' narrower than this share of the view gets a zoomed inset.
 ZOOM_BELOW = 0.06
 DOMAIN, BOX = 'C0', 'C3'
@@ -187,7 +192,9 @@ def _zoom(ax: Any, poly: FloatArray, centre: tuple[float, float], size: float,
     inset.set_ylim(window[2], window[3])
     inset.set_xticks([])
     inset.set_yticks([])
-    inset.set_title('zoom on U\'', fontsize=6, pad=2)
+    # the label inside the inset: above it, it would run into the panel's own title
+    inset.text(0.03, 0.97, 'zoom on U\'', transform=inset.transAxes, ha='left', va='top', fontsize=6,
+               bbox={'facecolor': 'white', 'alpha': 0.7, 'lw': 0, 'pad': 1})
     inset.set_aspect('equal')
 
 
@@ -224,8 +231,8 @@ def _draw_contacts(ax: Any, task: Task) -> None:
     ax.set_aspect('equal')
     ax.set_xlabel('x (m, task frame)', fontsize=8)
     ax.set_ylabel('y (m)', fontsize=8)
-    ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5), title='basic contacts (force on the '
-              'moving part)', title_fontsize=7)
+    ax.legend(fontsize=7, loc='upper right', title='basic contacts (force on the moving part)', title_fontsize=7,
+              framealpha=0.9)
     ax.set_title('parts, contact regions and force cones', fontsize=9)
 
 
@@ -252,11 +259,12 @@ def render_figure(task_path: str, wrench: Sequence[float] | None = None, eps: Se
         g = np.asarray(wrench, dtype=np.float64)
         everything = bool(np.all(np.abs(g) <= e))
     rows = math.ceil(len(chosen) / 2) + (1 if geometric else 0)
-    fig = plt.figure(figsize=(16, 3.7 * rows + 0.8))
+    height = PANEL_INCHES * rows + HEAD_INCHES
+    fig = plt.figure(figsize=(4 * PANEL_INCHES, height), layout='constrained')
     grid = fig.add_gridspec(rows, 4)
     panels = 0
     if geometric:
-        ax = fig.add_subplot(grid[0, :3])
+        ax = fig.add_subplot(grid[0, :])
         _draw_parts(ax, task_path)
         _draw_contacts(ax, task)
         panels += 1
@@ -296,11 +304,9 @@ def render_figure(task_path: str, wrench: Sequence[float] | None = None, eps: Se
     if g is not None:
         handles.append(Patch(color=BOX, alpha=0.6, label=f"U' of wrench {list(wrench or [])}, epsilon "
                                                           f"{list(eps or [])}; an arrow where it lies beyond"))
-    fig.legend(handles=handles, loc='upper right', fontsize=8, ncol=2 if geometric else 4,
-               bbox_to_anchor=(0.995, 0.995))
+    fig.legend(handles=handles, loc='outside lower center', fontsize=8, ncol=2)
     fig.suptitle(f'{task.name}: dual-plane domains, one panel per sheet (sign of tau)', fontsize=11, x=0.01,
-                 ha='left', y=0.995)
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.6 / (3.7 * rows + 0.8)))
+                 ha='left')
     return fig, panels
 
 
@@ -310,7 +316,7 @@ def render(task_path: str, output: str, wrench: Sequence[float] | None = None,
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, panels = render_figure(task_path, wrench, eps, names)
-    fig.savefig(output, dpi=70)
+    fig.savefig(output, dpi=DPI)
     plt.close(fig)
     return panels
 

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from ..errors import InputError, TaskError
 from ..estimation.estimator import OK, STATUS_NAMES, Estimator, build_config
 from ..estimation.fusion import Fusion, fusion_settings
+from ..estimation.payload import forward_filled
 from ..estimation.poses import planar_pose
 from ..io.bags import PoseTrack, WrenchBag, WrenchChunk, read_poses
 from ..io.textfiles import open_output
@@ -107,6 +108,24 @@ class _Poses:
         self.track = track
         self.plane = plane
         self.next = 0
+        #: Each logged pose's orientation, an unusable one replaced by the latest usable before it.
+        self.orientations, self.known = forward_filled(track.orientation if track is not None else np.zeros((0, 4)))
+
+    def payload(self, estimator: Estimator, bag_time: np.ndarray) -> np.ndarray | None:
+        """(N, 6): the payload's reading at each sample, from the latest pose logged before it.
+
+        None: the estimator's own (no pose stream, or the payload does not turn with it).  Zero before the
+        first pose.
+        """
+        if self.track is None or not estimator.config.payload.from_pose:
+            return None
+        k = np.searchsorted(self.track.bag_time, bag_time, side='right') - 1
+        rows = np.zeros((len(bag_time), 6))
+        has = k >= 0
+        has[has] = self.known[k[has]]
+        if has.any():
+            rows[has] = estimator.config.payload.readings(self.orientations[k[has]])
+        return rows
 
     def feed(self, fusion: Fusion, until_ns: int, summary: ReplaySummary) -> None:
         """Set every pose logged up to ``until_ns`` (the node would have received them by then)."""
@@ -140,7 +159,8 @@ def replay(bag: WrenchBag, estimator: Estimator, writer: _Writer | None, timelin
     with tqdm(total=bag.count, unit='msg', disable=progress is False if progress is not None else None,
               file=sys.stderr, desc=bag.topic) as bar:
         for chunk in bag.chunks():
-            batch = estimator.classify(chunk.force, chunk.torque, chunk.frame_ids)
+            batch = estimator.classify(chunk.force, chunk.torque, chunk.frame_ids,
+                                       payload=feeder.payload(estimator, chunk.bag_time))
             ok = batch.status == OK
             summary.samples += len(chunk)
             summary.classified += int(ok.sum())
@@ -357,6 +377,11 @@ def run(args: argparse.Namespace) -> int:
     if poses is not None:
         print(f'{args.pose_topic}: {summary.poses} poses used, {summary.bad_poses} not finite; '
               f'configuration filtered {summary.configuration_used} samples', file=report)
+    payload = estimator.config.payload
+    if payload.active:
+        print(f'payload: {payload.describe(poses is not None or not payload.from_pose)}'
+              + ('' if poses is not None or not payload.from_pose else
+                 ' (give --pose-topic: its orientations turn the payload)'), file=report)
     if fusion.tracker is not None:
         tracker = fusion.tracker
         print(f'estimate: {summary.estimate_changes} changes; at the end '

@@ -6,6 +6,9 @@
 - ``sweep``: from a bag and labelled intervals, the miss rate and the
   ambiguity for a range of epsilon scale factors; it recommends the smallest
   factor with no misses.
+- ``payload``: from a bag of wrenches and poses without contact, at several
+  orientations, the payload's mass and centre of mass and the sensor's bias
+  (linear least squares), written as a params file the node accepts.
 """
 
 from __future__ import annotations
@@ -24,9 +27,11 @@ from ..errors import TaskError
 from ..estimation.estimator import OK, Estimator, EstimatorConfig, build_config
 from ..estimation.noise import AXES, UNITS, axis_noise, signal_warnings
 from ..estimation.parameters import validate_value
+from ..estimation.payload import payload_of
+from ..estimation.payload_fit import fit_payload
 from ..estimation.sensor import PLANES, SensorModel
 from ..geometry.cones import FloatArray
-from ..io.bags import WrenchBag
+from ..io.bags import WrenchBag, read_poses
 from ..io.textfiles import csv_records, open_text, write_text
 from . import ACCEPT_PARTIAL, check_picture_path, checked_params_file, describe, exit_code
 
@@ -369,6 +374,64 @@ def sweep(args: argparse.Namespace, out: TextIO) -> int:
     return 0
 
 
+def payload(args: argparse.Namespace, out: TextIO) -> int:
+    """The ``payload`` command: the report to standard error, the params file to -o or standard output."""
+    values: dict[str, Any] = checked_params_file(args.params_file) if args.params_file else {}
+    if args.plane is not None:
+        values['plane'] = args.plane
+    for name in ('plane', 'sensor_pose', 'gravity', 'pose_timeout'):
+        if name in values:
+            reason = validate_value(name, values[name])
+            if reason:
+                raise TaskError(reason)
+    model = payload_of({**values, 'payload.mass': 1.0})   # (the frames and gravity; the mass is what is fitted)
+    timeout = float(values.get('pose_timeout', 0.1))
+    track = read_poses(args.recording, args.pose_topic, args.accept_partial)
+    if not len(track):
+        raise TaskError(f'{args.recording}: no pose on {args.pose_topic!r}')
+    stamps, force, torque, orientation = [], [], [], []
+    with WrenchBag(args.recording, args.wrench_topic, accept_partial=args.accept_partial) as bag:
+        for chunk in bag.chunks():
+            k = np.searchsorted(track.bag_time, chunk.bag_time, side='right') - 1   # the latest pose logged
+            has = k >= 0
+            near = np.zeros(len(chunk), dtype=bool)
+            near[has] = np.abs(chunk.stamp[has] - track.stamp[k[has]]) <= timeout
+            stamps.append(chunk.stamp[near])
+            force.append(chunk.force[near])
+            torque.append(chunk.torque[near])
+            orientation.append(track.orientation[k[near]])
+        topic = bag.topic
+    times = np.concatenate(stamps) if stamps else np.zeros(0)
+    start = args.start if args.start is not None else -math.inf
+    end = args.end if args.end is not None else math.inf
+    first = float(times.min()) if len(times) else 0.0
+    window = (times - first >= start) & (times - first <= end)
+    gravity = model.gravity_in_sensor(np.vstack(orientation)[window] if orientation else np.zeros((0, 4)))
+    fit = fit_payload(np.vstack(force)[window], np.vstack(torque)[window], gravity)
+    for name, value in (('payload.mass', fit.mass), ('payload.centre_of_mass', list(fit.centre_of_mass)),
+                        ('bias.force', list(fit.bias_force)), ('bias.torque', list(fit.bias_torque))):
+        reason = validate_value(name, value)
+        if reason:
+            raise TaskError(f'{args.recording}: the fit is not usable ({reason})')
+    report = [f'{args.recording} {topic} with {args.pose_topic}: {fit.samples + fit.dropped} samples with a pose '
+              f'within pose_timeout ({timeout:g} s), plane {model.plane}, sensor yaw {model.sensor_yaw:g} rad, '
+              f'gravity {list(model.gravity)} m/s^2', *fit.lines()]
+    print('\n'.join(report), file=sys.stderr)
+    params = {'/**': {'ros__parameters': {
+        'payload': {'mass': fit.mass, 'centre_of_mass': list(fit.centre_of_mass), 'orientation_source': 'pose'},
+        'bias': {'force': list(fit.bias_force), 'torque': list(fit.bias_torque)},
+        'plane': model.plane, 'gravity': list(model.gravity)}}}
+    text = '\n'.join([f'# Fitted by contact_state_tune payload from {args.recording} ({topic}, {args.pose_topic})',
+                      *(f'# {line}' for line in fit.lines()),
+                      yaml.safe_dump(params, sort_keys=False, default_flow_style=None)])
+    if args.output:
+        write_text(args.output, text)
+        print(f'wrote {args.output}', file=sys.stderr)
+    else:
+        out.write(text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``contact_state_tune``."""
     parser = argparse.ArgumentParser(prog='contact_state_tune', description=describe(__doc__))
@@ -401,13 +464,25 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--factors', type=float, nargs='+',
                     default=[0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0, 8.0], help='epsilon scale factors')
     sw.add_argument('--plot', help='PNG of miss rate and ambiguity against the factor')
+    pay = sub.add_parser('payload', help="the payload's mass and centre of mass, and the bias, from readings "
+                         'without contact at several orientations')
+    pay.add_argument('recording', help='bag with the wrenches and the poses of the moving part')
+    pay.add_argument('--wrench-topic', help='WrenchStamped topic (default: the only one)')
+    pay.add_argument('--pose-topic', required=True, help='PoseStamped topic: the orientation at each reading')
+    pay.add_argument('--accept-partial', action='store_true', help=ACCEPT_PARTIAL)
+    pay.add_argument('--params-file', help='params file giving plane, sensor_pose, gravity and pose_timeout')
+    pay.add_argument('--plane', help='xy, yz or zx (default from the params file, else xy)')
+    pay.add_argument('--start', type=float, help="window start: s from the first paired wrench's header stamp")
+    pay.add_argument('--end', type=float, help='window end, s, same time base')
+    pay.add_argument('-o', '--output', help='write the params YAML here (default: standard output; the report '
+                     'always goes to standard error)')
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit code 2 for a bad input."""
     args = build_parser().parse_args(argv)
-    command = estimate if args.command == 'estimate' else sweep
+    command = {'estimate': estimate, 'sweep': sweep, 'payload': payload}[args.command]
     return exit_code(lambda: command(args, sys.stdout))
 
 

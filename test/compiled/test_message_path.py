@@ -54,7 +54,7 @@ def functions():
                                  'tracker_step': jit(loops.tracker_step)})
 
 
-def _run(functions, task, values, settings, messages, poses=(), resets=(), listening=(True, True)):
+def _run(functions, task, values, settings, messages, poses=(), resets=(), listening=(True, True), orientations=()):
     """Feed both ways ``messages`` (serialized); compare every output and the trackers' state."""
     classify, track = functions
     config = build_config({'task_file': 'x', **values}, loader=lambda _: task)
@@ -64,9 +64,12 @@ def _run(functions, task, values, settings, messages, poses=(), resets=(), liste
     situations, estimates = SituationsEncoder(task.name, names), EstimateEncoder(task.name, names)
     model = MessageModel.of(est_b, fusion_b, OutputPolicy(EVERY_SAMPLE, 0.1))
     assert model is not None
-    poses = dict(poses)
+    poses, orientations = dict(poses), dict(orientations)
     handled = fell_back = empty = 0
     for k, data in enumerate(messages):
+        if k in orientations:   # as the pose thread does: the payload first, then the pose's flags
+            for estimator in (est_a, est_b):
+                estimator.set_orientation(orientations[k])
         if k in poses:
             for fusion in (fusion_a, fusion_b):
                 fusion.set_pose(*poses[k])
@@ -225,6 +228,25 @@ def test_poses_fresh_and_old_with_a_sensor_and_a_bias(functions):
              100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}      # too old: not used, and the note says so
     handled, fell_back, _ = _run(functions, task, values, FusionSettings(pose_timeout=0.1), messages, poses,
                               resets={70})
+    assert handled > 100 and fell_back == 0
+
+
+@pytest.mark.parametrize('plane', ['xy', 'yz', 'zx'])
+def test_a_turning_payload_is_removed_the_same_way(functions, plane):
+    """Issue 40: the payload's reading (from the latest orientation) is subtracted before the bias by both
+    paths, byte for byte, with a sensor yaw and sign -1; a stale pose's note says it was compensated anyway."""
+    task = load_task(GEOMETRIC)
+    rng = np.random.default_rng(11)
+    values = {'epsilon.fx': 0.2, 'epsilon.fy': 0.2, 'epsilon.tau': 0.004, 'reaction_sign': -1, 'plane': plane,
+              'sensor_pose': [0.01, -0.02, 0.4], 'bias.force': [0.1, -0.2, 0.3], 'bias.torque': [0.02, 0.0, 0.01],
+              'payload.mass': 1.3, 'payload.centre_of_mass': [0.01, 0.02, 0.07], 'gravity': [0.0, -9.81, 0.0]}
+    messages = [encode_wrench(1, k * 1_000_000, 'wrist', (rng.normal(size=6) * [3, 3, 3, 0.1, 0.1, 0.1]).tolist())
+                for k in range(150)]
+    orientations = {k: rng.normal(size=4).tolist() for k in range(0, 150, 7)}
+    orientations[140] = [0.0, 0.0, 0.0, 0.0]   # unusable: the payload keeps the last orientation's
+    poses = {20: (PlanarPose(0.0, 0.0, 0.0), 1.02), 100: (PlanarPose(0.0, 0.0, 0.0), 0.5)}
+    settings = FusionSettings(pose_timeout=0.1, payload_from_pose=True)
+    handled, fell_back, _ = _run(functions, task, values, settings, messages, poses, orientations=orientations)
     assert handled > 100 and fell_back == 0
 
 

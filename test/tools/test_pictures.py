@@ -77,6 +77,32 @@ def test_dual_axes_are_labelled_and_readable(task_file, triangle):
         plt.close(fig)
 
 
+@pytest.mark.parametrize(('task_file', 'count'), [('corner', 4), ('corner', 16), ('peg', 30)])
+def test_panels_keep_their_size_and_titles_their_place_for_any_count(task_file, count):
+    """Issue 38: ~80 px panels with blank gaps and titles cut at the edge on 19 situations.  Each sheet's
+    plot is at least 250 px square at the written resolution, every title lies inside the figure, and no
+    two panels overlap."""
+    from contact_state_estimator.tools.plot import DPI
+    path = GEOMETRIC if task_file == 'corner' else str(ROOT / 'config' / 'tasks' / 'peg_in_hole.yaml')
+    names = load_task(path).situation_names[:count]
+    assert len(names) == count
+    fig, _ = render_figure(path, [0.3, -1.0, 0.001], EPS, names)
+    try:
+        fig.set_dpi(DPI)
+        fig.canvas.draw()
+        width, height = fig.bbox.width, fig.bbox.height
+        boxes = [ax.get_window_extent() for ax in sheet_axes(fig)]
+        assert len(boxes) == 2 * count
+        assert min(min(b.width, b.height) for b in boxes) >= 250, min(min(b.width, b.height) for b in boxes)
+        for ax in sheet_axes(fig):
+            title = ax.title.get_window_extent()
+            assert 0 <= title.x0 and title.x1 <= width and title.y1 <= height, ax.get_title()
+        for i, a in enumerate(boxes):
+            assert not any(a.overlaps(b) for b in boxes[i + 1:])
+    finally:
+        plt.close(fig)
+
+
 def test_per_sheet_marks_say_what_happens_on_each_sheet():
     task = load_task(GEOMETRIC)
     wrench = [0.5, 4.0, 0.16]
@@ -128,7 +154,9 @@ def test_zero_width_domains_are_lines_and_small_u_prime_gets_a_zoom():
         thick = [line for line in ax.get_lines() if line.get_linewidth() == 2.5]
         assert thick, 'the zero-width domain of one vertex contact is drawn as a line'
         insets = [child for child in ax.child_axes]
-        assert len(insets) == 1 and insets[0].get_title() == "zoom on U'"
+        assert len(insets) == 1 and [t.get_text() for t in insets[0].texts] == ["zoom on U'"]
+        label, inset = insets[0].texts[0].get_window_extent(), insets[0].get_window_extent()
+        assert inset.y0 <= label.y0 and label.y1 <= inset.y1 + 1   # inside the inset, clear of the panel's title
         assert any(line.get_linewidth() == 2.5 for line in insets[0].get_lines())   # the domain, zoomed
         legend = [t.get_text() for t in fig.legends[0].get_texts()]
         assert any('zero width' in text for text in legend) and any("U' of wrench" in text for text in legend)
