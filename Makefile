@@ -28,7 +28,7 @@ demo: $(STAMP)
 PYTEST_WORKERS ?= auto
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup --durations=30
 
 # Every section with short runs (about 15 minutes on two cores); bench-long: full counts and the soaks (~2 h).
 bench: $(STAMP)

@@ -93,8 +93,9 @@ class Model:
                 return False
         return True
 
-    def poses(self, names: list[str], rng: np.random.Generator, attempts: int = 150) -> list[tuple[float, np.ndarray]]:
-        """Poses (one group's) at which all ``names`` hold, found from random starts."""
+    def poses(self, names: list[str], rng: np.random.Generator, attempts: int = 150,
+              enough: int | None = None) -> list[tuple[float, np.ndarray]]:
+        """Poses (one group's) at which all ``names`` hold, found from random starts (stopping at ``enough``)."""
         contacts = [self.contacts[n] for n in names]
         part = self.parts[contacts[0].part]
         group = part.group
@@ -134,6 +135,8 @@ class Model:
                 x = sol.x
             if np.max(np.abs(sol.fun)) <= 1e-7 and self.overlap_free(group, x[0], x[1:3]):   # 0.1 um
                 found.append((float(x[0]), x[1:3].copy(), x[3:].copy()))
+                if enough is not None and len(found) >= enough:
+                    break
         return [(th, d) for th, d, _ in found]
 
     def contact_frame(self, c: Contact, theta: float, delta: np.ndarray) -> tuple[np.ndarray, float]:

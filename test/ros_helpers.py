@@ -98,12 +98,18 @@ def new_context() -> Context:
     return context
 
 
-def wait_until(done: Callable[[], bool], timeout: float = 10.0) -> bool:
-    """Poll ``done`` until it holds or ``timeout`` s pass, without spinning (for what DDS does by itself)."""
+def wait_until(done: Callable[[], bool], timeout: float = 10.0, period: float = 0.01) -> bool:
+    """Poll ``done`` every ``period`` s until it holds or ``timeout`` s pass, without spinning (for what DDS or
+    the node's own threads do by themselves: ``spin_until`` would look only every 20 ms, its spin's timeout)."""
     deadline = time.monotonic() + timeout
     while not done() and time.monotonic() < deadline:
-        time.sleep(0.01)
+        time.sleep(period)
     return done()
+
+
+def until(done: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """:func:`wait_until` every 0.2 ms: for a step of the node's pose thread, one per pose."""
+    return wait_until(done, timeout, 0.0002)
 
 
 def close_context(context: Context, executor: SingleThreadedExecutor | None = None, nodes: Any = ()) -> None:

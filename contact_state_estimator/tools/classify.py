@@ -13,12 +13,16 @@ from typing import Iterator, Sequence, TextIO
 import numpy as np
 
 from ..errors import TaskError
+from ..estimation.estimator import Estimator, build_config
 from ..io.textfiles import csv_records, open_output, open_text
 from ..tasks.task import Task, validate_epsilon
 from ..tasks.taskfile import load_task
-from . import exit_code
+from . import checked_params_file, exit_code
 
 COLUMNS = ('fx', 'fy', 'tau')
+#: With --params-file: the raw reading (sensor frame), and optionally the pose's orientation for the payload.
+RAW_COLUMNS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
+ORIENTATION_COLUMNS = ('qx', 'qy', 'qz', 'qw')
 CHUNK = 4096
 Row = dict[str, str | None]
 
@@ -71,9 +75,9 @@ class Summary:
         return out
 
 
-def _parse_row(row: Row) -> tuple[list[float] | None, str]:
+def _parse_row(row: Row, columns: Sequence[str] = COLUMNS) -> tuple[list[float] | None, str]:
     values = []
-    for column in COLUMNS:
+    for column in columns:
         text = row.get(column)
         if text is None or not text.strip():
             return None, f'missing {column}'
@@ -100,26 +104,42 @@ def _chunks(records: Iterator[tuple[int, Row]], size: int) -> Iterator[list[tupl
 
 
 def classify_csv(task: Task, eps: Sequence[float], source: TextIO, sink: TextIO, err: TextIO,
-                 source_name: str = 'input CSV') -> Summary:
+                 source_name: str = 'input CSV', estimator: Estimator | None = None) -> Summary:
     """Stream ``source`` (CSV with fx,fy,tau) to ``sink`` (JSON Lines), in row order.
 
+    With ``estimator`` (the node's configuration, from a params file) the
+    rows are raw readings instead, ``force_x..torque_z`` in the sensor frame,
+    and go through the node's pipeline: the payload (for the row's
+    orientation ``qx,qy,qz,qw`` if the file has those columns), the bias, the
+    plane, the sign and the sensor pose.
     A row with a missing or non-finite value gives ``null`` and a warning on
     ``err``.  Raises TaskError when the header lacks a required column, and
     InputError for input that is not UTF-8 CSV (naming the line).
     """
     header, records = csv_records(source, source_name)
-    missing = [c for c in COLUMNS if c not in header]
+    columns: tuple[str, ...] = COLUMNS if estimator is None else RAW_COLUMNS
+    with_orientation = estimator is not None and any(c in header for c in ORIENTATION_COLUMNS)
+    if with_orientation:
+        columns += ORIENTATION_COLUMNS
+    missing = [c for c in columns if c not in header]
     if missing:
         raise TaskError(f'{source_name}: header {header} lacks column(s) {missing}')
     names = task.situation_names
     summary = Summary()
     for chunk in _chunks(records, CHUNK):
-        parsed = [_parse_row(row) for _, row in chunk]
+        parsed = [_parse_row(row, columns) for _, row in chunk]
         good = [values for values, _ in parsed if values is not None]
-        rows = np.array(good).reshape(-1, 3)
-        flags = task.classify_batch(rows, eps)
-        minimal = task.minimal_flags(flags)
-        uninformative = np.all(np.abs(rows) <= np.asarray(eps), axis=1)
+        if estimator is None:
+            rows = np.array(good).reshape(-1, 3)
+            flags = task.classify_batch(rows, eps)
+            minimal = task.minimal_flags(flags)
+            uninformative = np.all(np.abs(rows) <= np.asarray(eps), axis=1)
+        else:
+            raw = np.array(good).reshape(-1, len(columns))
+            payload = estimator.payload_rows(raw[:, 6:10]) if with_orientation else None
+            batch = estimator.classify(raw[:, :3], raw[:, 3:6], payload=payload)
+            flags, minimal, uninformative = batch.compatible, batch.minimal, batch.uninformative
+            rows = raw
         next_good = iter(range(len(rows)))
         for (line, row), (values, reason) in zip(chunk, parsed):
             summary.rows += 1
@@ -149,8 +169,12 @@ def build_parser() -> argparse.ArgumentParser:
                     'its origin) into the contact situations of a task; writes one JSON object per row: '
                     '{"compatible": [...], "minimal": [...], "uninformative": false} (null for a bad row).')
     parser.add_argument('task', help='task YAML file')
-    parser.add_argument('--epsilon', nargs=3, type=float, required=True, metavar=('EX', 'EY', 'ET'),
-                        help='sensor resolution half-widths: fx and fy in N, tau in N*m')
+    parser.add_argument('--epsilon', nargs=3, type=float, metavar=('EX', 'EY', 'ET'),
+                        help='sensor resolution half-widths: fx and fy in N, tau in N*m (required without '
+                             '--params-file; with it, overrides its epsilon)')
+    parser.add_argument('--params-file', help="the node's params file: the rows are then raw readings "
+                        '(force_x..torque_z, sensor frame, and qx,qy,qz,qw for the payload if given) that go '
+                        "through the node's bias, payload, plane, sign and sensor pose")
     parser.add_argument('--input', help='input CSV (default: standard input)')
     parser.add_argument('--output', help='output JSON Lines file (default: standard output)')
     parser.add_argument('--summary', action='store_true',
@@ -166,10 +190,21 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """The tool, from parsed arguments; raises TaskError or OSError."""
-    task = load_task(args.task)
-    eps = validate_epsilon(args.epsilon, '--epsilon')
+    estimator = None
+    if args.params_file:
+        values = checked_params_file(args.params_file)
+        values['task_file'] = args.task
+        if args.epsilon is not None:
+            values.update(zip(('epsilon.fx', 'epsilon.fy', 'epsilon.tau'), args.epsilon))
+        estimator = Estimator(build_config(values))
+        task, eps = estimator.task, estimator.eps
+    elif args.epsilon is None:
+        raise TaskError('--epsilon is required (or --params-file, whose epsilon is then used)')
+    else:
+        task = load_task(args.task)
+        eps = validate_epsilon(args.epsilon, '--epsilon')
     with open_text(args.input, 'input CSV') as (source, name), open_output(args.output, 'JSON Lines') as sink:
-        summary = classify_csv(task, list(eps), source, sink, sys.stderr, name)
+        summary = classify_csv(task, list(eps), source, sink, sys.stderr, name, estimator)
     if args.summary:
         print('\n'.join(summary.lines(task)), file=sys.stderr)
     return 0

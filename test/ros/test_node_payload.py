@@ -9,7 +9,7 @@ from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from ros_helpers import ROOT, send, start, wrench_msg
+from ros_helpers import ROOT, send, start, until, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator.estimation.payload import Payload
@@ -31,15 +31,6 @@ def pose_at(q, k: int) -> PoseStamped:
     msg.header.stamp.sec, msg.header.stamp.nanosec = 100, k * 1_000_000
     msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = map(float, q)
     return msg
-
-
-def until(done, timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while not done():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.0002)
-    return True
 
 
 def turning(node, probe, count: int, seed: int = 0, bias=(0.0,) * 6, amplitude: float = 0.05):

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 from rcl_interfaces.srv import GetParameters
-from ros_helpers import TASK, pose_msg, send, start, wrench_msg
+from ros_helpers import TASK, pose_msg, send, start, until, wrench_msg
 
 from contact_state_estimator import compiled
 from contact_state_estimator.estimation.fusion import stale_note
@@ -25,16 +25,6 @@ def wait_cell(node, timeout: float = 20.0) -> bool:
     """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
     test, pose, _ = node._poses._latest
     return node._poses.cells.wait_for(test, pose, timeout)
-
-
-def until(done, timeout: float = 10.0) -> bool:
-    """Poll ``done`` every 0.2 ms (a condition no executor event announces)."""
-    deadline = time.monotonic() + timeout
-    while not done():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.0002)
-    return True
 
 
 def stamp(t: float) -> tuple[int, int]:
@@ -108,7 +98,7 @@ def test_the_compiled_loop_serves_stale_poses_and_utf8_frames(ros):
     assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
     seen = node.stats.poses
     probe.pose_pub.publish(pose_msg(0.03, 0.03, 0.3, *stamp(0.0)))
-    assert probe.spin_until(lambda: node.stats.poses > seen) and wait_cell(node)
+    assert until(lambda: node.stats.poses > seen) and wait_cell(node)
     python_before = node.stats._classified
     compiled_before = int(node.stats.live[0])
     push = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])

@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 from ros_helpers import TASK, pose_msg, send, start, wrench_msg
+from ros_helpers import until as poll_until
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
@@ -39,7 +40,7 @@ def feed(node, probe, seq, until: int | None = None):
             x, y, yaw = seq.poses[pose_k]
             seen = node.stats.poses
             probe.pose_pub.publish(pose_msg(x, y, yaw, *stamp(float(seq.pose_stamps[pose_k]))))
-            assert probe.spin_until(lambda seen=seen: node.stats.poses > seen), 'pose not taken'
+            assert poll_until(lambda seen=seen: node.stats.poses > seen), 'pose not taken'
             assert wait_cell(node), 'cell not solved'   # (as the pose's samples would wait)
             pose_k += 1
         fx, fy, tau = seq.wrenches[k]
@@ -84,7 +85,7 @@ def test_an_old_pose_is_not_used_and_the_note_says_why(ros):
     assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
     seen = node.stats.poses
     probe.pose_pub.publish(pose_msg(0.03, 0.03, 0.3, *stamp(0.0)))   # far from everything: only free
-    assert probe.spin_until(lambda: node.stats.poses > seen) and wait_cell(node)
+    assert poll_until(lambda: node.stats.poses > seen) and wait_cell(node)
     push = ([0.0, 3.0, 0.0], [0.0, 0.0, 0.12])
     send(node, probe, [wrench_msg(*push, 'block', *stamp(0.01)), wrench_msg(*push, 'block', *stamp(0.2))])
     assert probe.spin_until(lambda: len(probe.estimates) >= 2)

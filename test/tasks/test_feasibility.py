@@ -67,8 +67,10 @@ def enumerated(data: dict, max_contacts: int = 3) -> dict:
     return out
 
 
-#: Random starts of the independent sampler per situation.
+#: Random starts of the independent sampler per situation, and the poses that are enough (the tests need one a
+#: situation to find it, and a dozen for its wrenches: the sampler stops there instead of running every start).
 ATTEMPTS = 60
+ENOUGH = 12
 
 
 #: The corner's situations go up to four contacts (seated): the same 16 as the shipped file.
@@ -91,9 +93,9 @@ def sampled_poses(name: str, members: tuple[str, ...]) -> list:
     """
     rng = np.random.default_rng(zlib.crc32(f'{name}:{"+".join(members)}'.encode()))
     model = Model(enumerated_task(name))
-    found = model.poses(list(members), rng, attempts=ATTEMPTS)
+    found = model.poses(list(members), rng, attempts=ATTEMPTS, enough=ENOUGH)
     # a sliver of poses (two contacts that hold together at few angles): twice as many starts more
-    return found or model.poses(list(members), rng, attempts=2 * ATTEMPTS)
+    return found or model.poses(list(members), rng, attempts=2 * ATTEMPTS, enough=ENOUGH)
 
 
 # The tests of one task share its sampled poses: under pytest-xdist (--dist loadgroup) they run on one worker.

@@ -84,3 +84,31 @@ def test_a_missing_pose_topic_is_named(tmp_path, capsys):
     bag, _ = recording(tmp_path, 'short', pushes=0, seconds=0.5)
     assert tune.main(['payload', str(bag), '--pose-topic', '/tool_pose']) == 2
     assert "no pose topic '/tool_pose'" in capsys.readouterr().err
+
+
+def test_classify_with_a_params_file_and_a_pose_column_compensates_as_replay_does(tmp_path):
+    from contact_state_estimator.tools import classify
+    bag, rec = recording(tmp_path, 'csv', pushes=3, seconds=2.0)
+    params = tmp_path / 'p.yaml'
+    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'payload': {'mass': TRUTH.mass, 'centre_of_mass': list(TRUTH.centre_of_mass)}, 'plane': 'zx',
+        'sensor_pose': [0.0, 0.0, 0.3], 'bias': {'force': list(BIAS[:3]), 'torque': list(BIAS[3:])},
+        'epsilon': {'fx': MINI45_EPS[0], 'fy': MINI45_EPS[1], 'tau': MINI45_EPS[2]}}}}))
+    csv = tmp_path / 'raw.csv'
+    lines = ['force_x,force_y,force_z,torque_x,torque_y,torque_z,qx,qy,qz,qw']
+    lines += [','.join(repr(float(v)) for v in (*f, *t, *q)) for f, t, q in zip(rec.force, rec.torque, rec.orientation)]
+    csv.write_text('\n'.join(lines) + '\n')
+    out = tmp_path / 'out.jsonl'
+    assert classify.main([EXPLICIT, '--params-file', str(params), '--input', str(csv), '--output', str(out)]) == 0
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    free = np.array([row['uninformative'] for row in rows])
+    assert free[~rec.pushed].mean() >= 0.99 and not free[rec.pushed].any()
+    replayed = tmp_path / 'replay.jsonl'
+    assert replay.main([str(bag), '--task', EXPLICIT, '--params-file', str(params), '--topic', '/wrench',
+                        '--pose-topic', '/pose', '--no-tracking', '--output', str(replayed)]) == 0
+    again = [json.loads(line) for line in replayed.read_text().splitlines()]
+    assert np.mean([a['compatible'] == b['compatible'] for a, b in zip(rows, again)]) >= 0.999
+    # without the orientation columns nothing turns the payload (no pose: nothing subtracted)
+    csv.write_text('\n'.join(line.rsplit(',', 4)[0] for line in lines) + '\n')
+    assert classify.main([EXPLICIT, '--params-file', str(params), '--input', str(csv), '--output', str(out)]) == 0
+    assert not any(json.loads(line)['uninformative'] for line in out.read_text().splitlines())
