@@ -627,7 +627,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
              fastdds: str = 'default', wakeup_us: int = NO_REQUEST, pin: bool = False,
              compiled: bool = True, lean: bool = True, receiver: str = 'python',
              publisher: str = 'python', echo_estimates: bool = False, compiled_input: bool = True,
-             pose_rate: float = 0.0, moving: bool = False, query_rate: float = 0.0) -> dict[str, Any]:
+             pose_rate: float = 0.0, moving: bool = False, query_rate: float = 0.0,
+             node_params: dict[str, str] | None = None) -> dict[str, Any]:
     """One run; ``target`` is 'node', 'echo', 'c_echo' or 'numba_echo' (the compiled loop's rcl calls alone); ``tracking`` False runs the node without its tracker;
     ``estimates`` False: nobody subscribes to contact_estimate (the node then does not encode it).  The echoes
     publish one result per input; with ``echo_estimates`` also a pre-serialized estimate on contact_estimate
@@ -686,7 +687,8 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         command = [str(Path(sys.executable).parent / 'contact_state_estimator'), '--ros-args', '--params-file',
                    str(PARAMS), '-p', f'output.mode:={mode}', '-p', f'input.coalesce:={coalesce}',
                    '-p', f'tracking.enabled:={str(tracking).lower()}',
-                   '-p', f'{LATENCY_PARAMETER}:={wakeup_us}', '--log-level', 'warn']
+                   '-p', f'{LATENCY_PARAMETER}:={wakeup_us}', '--log-level', 'warn',
+                   *(a for name, value in (node_params or {}).items() for a in ('-p', f'{name}:={value}'))]
     elif target == 'c_echo':
         command = c_echo_command(Path(tempfile.mkdtemp()), echo_estimates)
     elif target == 'numba_echo':
@@ -1377,6 +1379,11 @@ def pose_costs() -> list[str]:
             'and look-up |', '|---|---|---|---|---|---|', *rows]
 
 
+#: The payload arm's node parameters (the weight itself is not in the benchmark's wrenches: the arm measures
+#: the cost of the compensation, not its effect, which the payload section does).
+PAYLOAD_PARAMS = {'payload.mass': '1.0', 'payload.centre_of_mass': '[0.01, 0.0, 0.05]'}
+
+
 def section_poses(duration: float, repeats: int) -> list[str]:
     """Poses at robot rates beside the wrenches, and get_parameters at 5 Hz from a third process."""
     arms = [('no pose, no queries', 1000.0, {}),
@@ -1384,6 +1391,8 @@ def section_poses(duration: float, repeats: int) -> list[str]:
             ('poses 1 kHz still, get_parameters 5 Hz', 1000.0, {'pose_rate': 1000.0, 'query_rate': 5.0}),
             ('poses 1 kHz moving, get_parameters 5 Hz', 1000.0, {'pose_rate': 1000.0, 'moving': True,
                                                                 'query_rate': 5.0}),
+            ('poses 1 kHz moving, get_parameters 5 Hz, a 1 kg payload compensated', 1000.0,
+             {'pose_rate': 1000.0, 'moving': True, 'query_rate': 5.0, 'node_params': PAYLOAD_PARAMS}),
             ('7 kHz wrenches, poses 1 kHz moving, get_parameters 5 Hz', 7000.0,
              {'pose_rate': 1000.0, 'moving': True, 'query_rate': 5.0}),
             ('poses 5 kHz still', 1000.0, {'pose_rate': 5000.0})]

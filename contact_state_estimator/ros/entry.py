@@ -7,27 +7,71 @@ a task or serves raises :class:`Stopped` in the main thread, and
 node's threads and shuts rclpy down).  rclpy's own handlers are not
 installed (``SignalHandlerOptions.NO``), and the executor is spun in short
 steps so that the main thread sees a signal within a tenth of a second.
+
+The signal is also remembered (:func:`stop_requested`): a :class:`Stopped`
+raised inside a compiled or foreign call (numba compiling, llvmlite's ctypes
+callbacks) can be swallowed ("Exception ignored") or turned into another
+error ("returned a result with an exception set"). The node then sees the
+request at its next step and still ends with exit 0; a swallowed one is
+not printed (``sys.unraisablehook``); and should the main thread be stuck in
+a long compilation meanwhile, the process ends with exit 0 after
+:data:`HARD_EXIT` s all the same.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+import threading
 from types import FrameType
+from typing import Any
+
+#: Seconds after a signal by which the process has ended, cleanly or not (always with exit 0).
+HARD_EXIT = 1.0
 
 
 class Stopped(BaseException):
     """A SIGINT or SIGTERM: the node ends, cleanly (like KeyboardInterrupt, not an error)."""
 
 
+#: The signals received so far (the main thread's handler appends; anyone may read).
+_received: list[int] = []
+
+
+def stop_requested() -> bool:
+    """Whether a SIGINT or SIGTERM has arrived (even if its :class:`Stopped` was swallowed on the way)."""
+    return bool(_received)
+
+
 def _stop(signum: int, frame: FrameType | None) -> None:
+    if not _received:   # the first signal: whatever the main thread is doing, the process ends by then
+        timer = threading.Timer(HARD_EXIT, _exit_now)
+        timer.daemon = True
+        timer.start()
+    _received.append(signum)
     raise Stopped(signum)
+
+
+def _exit_now() -> None:
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
+
+
+def _quiet_stops(previous: Any) -> Any:
+    """An unraisable hook that drops a swallowed :class:`Stopped` and passes anything else on."""
+    def hook(unraisable: Any) -> None:
+        if not isinstance(unraisable.exc_value, Stopped):
+            previous(unraisable)
+    return hook
 
 
 def install() -> None:
     """Make SIGINT and SIGTERM raise :class:`Stopped` in the main thread."""
     for which in (signal.SIGINT, signal.SIGTERM):
         signal.signal(which, _stop)
+    sys.unraisablehook = _quiet_stops(sys.unraisablehook)
 
 
 def main(args: list[str] | None = None) -> int:
@@ -38,6 +82,10 @@ def main(args: list[str] | None = None) -> int:
         return run(args)
     except Stopped:
         return 0
+    except Exception:
+        if stop_requested():   # a Stopped turned into another error on its way up: still a signal's end
+            return 0
+        raise
 
 
 if __name__ == '__main__':

@@ -1106,7 +1106,7 @@ def main(args: list[str] | None = None) -> int:
     with exit 0.  rclpy's own signal handlers are left out, and the executor
     spins in steps of :data:`SPIN_STEP`, so that a signal is seen at once.
     """
-    from .entry import Stopped
+    from .entry import Stopped, stop_requested
     argv = list(sys.argv if args is None else args)
     if wants_help(argv):
         print(USAGE + help_table())
@@ -1131,7 +1131,11 @@ def main(args: list[str] | None = None) -> int:
         except (Stopped, KeyboardInterrupt):
             raise
         except Exception as exc:  # noqa: BLE001 - report any start-up failure, then exit non-zero
+            if stop_requested():   # a signal's Stopped, turned into this error inside compiled code
+                return 0
             return _fail(' '.join(str(exc).split()) or type(exc).__name__)
+        if stop_requested():   # a signal whose Stopped was swallowed (llvmlite's callbacks ignore exceptions)
+            return 0
         # What is alive now (modules, numba's compiler, the task) stays alive: kept out of the cyclic collector,
         # a full collection, which would visit it all (about 40 ms here with numba loaded), cannot stall the input.
         gc.freeze()
@@ -1142,7 +1146,7 @@ def main(args: list[str] | None = None) -> int:
         executor = rclpy.get_global_executor()
         executor.add_node(node)
         node.get_logger().info(fastdds)
-        while rclpy.ok():
+        while rclpy.ok() and not stop_requested():
             executor.spin_once(timeout_sec=SPIN_STEP)
     except (Stopped, KeyboardInterrupt, ExternalShutdownException):
         pass

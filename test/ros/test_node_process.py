@@ -192,9 +192,10 @@ def test_a_process_the_tests_start_prints_its_stacks_if_it_crashes():
     assert 'most recent call first' in proc.stderr and 'line 2' in proc.stderr, proc.stderr[-2000:]
 
 
-def _popen(extra: tuple[str, ...] = ()) -> subprocess.Popen[str]:
+def _popen(extra: tuple[str, ...] = (), env: dict[str, str] | None = None) -> subprocess.Popen[str]:
     return subprocess.Popen([str(SCRIPT), '--ros-args', '-p', f'task_file:={ROOT / "config/tasks/block_in_corner.yaml"}',
-                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=None if env is None else {**os.environ, **env})
 
 
 def _ends(proc: subprocess.Popen[str], which: int, timeout: float = 10.0) -> tuple[int, str, float]:
@@ -218,6 +219,19 @@ def test_a_signal_at_any_moment_of_the_start_ends_the_node_with_exit_0(which, de
     code, out, _ = _ends(proc, which)
     assert code == 0, (code, out[-2000:])
     assert 'Traceback' not in out and 'cannot start' not in out, out[-2000:]
+
+
+@pytest.mark.parametrize('delay', [1.5, 3.0, 5.0, 8.0])
+def test_a_signal_while_numba_compiles_ends_the_node_with_exit_0(tmp_path, delay):
+    """With numba's cache empty (a fresh clone) the start compiles for seconds; a SIGINT then lands inside
+    compiled or foreign calls, where its exception was swallowed (the node ran on: killed after 10 s) or
+    turned into 'returned a result with an exception set' (exit 1, 'cannot start'). Both seen in CI."""
+    proc = _popen(env={'NUMBA_CACHE_DIR': str(tmp_path / 'numba')})
+    time.sleep(delay)
+    code, out, took = _ends(proc, signal.SIGINT, timeout=30.0)
+    assert code == 0, (code, out[-2000:])
+    assert 'Traceback' not in out and 'cannot start' not in out, out[-2000:]
+    assert took < 5.0, took   # (the hard exit after 1 s; a hang guard, not a timing)
 
 
 def test_a_sigterm_during_a_task_reload_ends_the_node_at_once(tmp_path):
