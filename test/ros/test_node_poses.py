@@ -58,14 +58,22 @@ def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
     client = probe.node.create_client(GetParameters, '/contact_state_estimator/get_parameters')
     assert client.wait_for_service(timeout_sec=10.0)
     thread.start()
-    answered, slowest = 0, 0.0
+    answered, slowest, solving = 0, 0.0, 0
     try:
         keep = np.arange(0, len(seq.stamps), 4)
         for n, k in enumerate(keep):
             clock['t'] = t = float(seq.stamps[k])
             # as from a robot whose pose and wrench streams share one clock: the wrench of time t goes out once
-            # the node holds a pose of time t (the test's own threads share one GIL with the node's)
+            # the node holds a pose of time t (the test's own threads share one GIL with the node's), and once
+            # that pose's cell is solved and a later pose has used it: the estimate is then checked with the
+            # configuration, whatever the load (the worker runs at nice 19: beside busy processes it can take
+            # seconds a cell, and meanwhile the samples go unfiltered, soundly, and less often right)
             assert until(lambda t=t: (node._poses._latest or (0, 0, 0.0))[2] >= T0 + t - 1e-6), 'no pose of time t'
+            if not node._poses.cells.wait_for(*node._poses._latest[:2], 0.0):
+                solving += 1
+                assert wait_cell(node, 120.0), 'cell not solved'
+                seen = node.stats.poses
+                assert until(lambda seen=seen: node.stats.poses > seen + 1), 'no pose after the solve'
             fx, fy, tau = seq.wrenches[k]
             send(node, probe, [wrench_msg([fx, fy, 0.0], [0.0, 0.0, tau], 'block', *stamp(float(seq.stamps[k])))])
             if n % 25 == 0:
@@ -79,6 +87,7 @@ def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
         stop.set()
         thread.join()
     assert answered > 20 and node.stats.poses > 50
+    assert solving >= 1   # (the wrenches met cold cells: the calls were answered while the worker solved)
     assert probe.spin_until(lambda: len(probe.estimates) >= len(keep), 10.0)
     names = task.situation_names
     truth = seq.truth[keep]
