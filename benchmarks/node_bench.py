@@ -544,16 +544,24 @@ def c_echo_command(work: Path, estimates: bool = False) -> list[str]:
     return [str(build_c_echo()), str(template), str(second)]
 
 
+def _service_client(name: str, service_type: Any, service: str) -> tuple[Any, Any]:
+    """rclpy started, a node ``name`` and its client of the node's parameter service ``service``, matched."""
+    import rclpy
+
+    rclpy.init()
+    node = rclpy.create_node(name)
+    client = node.create_client(service_type, f'/contact_state_estimator/{service}')
+    client.wait_for_service(timeout_sec=30)
+    return node, client
+
+
 def set_params(duration: float, rate: float) -> int:
     """Parameter-set process: alternate epsilon.tau between the two TAU values at ``rate`` Hz."""
     from rcl_interfaces.srv import SetParameters
     import rclpy
     from rclpy.parameter import Parameter
 
-    rclpy.init()
-    node = rclpy.create_node('node_bench_params')
-    client = node.create_client(SetParameters, '/contact_state_estimator/set_parameters')
-    client.wait_for_service(timeout_sec=30)
+    node, client = _service_client('node_bench_params', SetParameters, 'set_parameters')
     end = time.monotonic() + duration
     k = 0
     while time.monotonic() < end:
@@ -574,10 +582,7 @@ def get_params(duration: float, rate: float) -> int:
     from rcl_interfaces.srv import GetParameters
     import rclpy
 
-    rclpy.init()
-    node = rclpy.create_node('node_bench_queries')
-    client = node.create_client(GetParameters, '/contact_state_estimator/get_parameters')
-    client.wait_for_service(timeout_sec=30)
+    node, client = _service_client('node_bench_queries', GetParameters, 'get_parameters')
     end = time.monotonic() + duration
     answers: list[float] = []
     while time.monotonic() < end:

@@ -94,10 +94,8 @@ def write_sequence_bag(seq: LabelledSequence, path: Path) -> None:
                 writer.write(pose, sec * 10**9 + nanosec, store.serialize_cdr(msg, 'geometry_msgs/msg/PoseStamped'))
 
 
-def sequence_bag_matches(seq: LabelledSequence, path: Path) -> bool:
-    """Whether the shipped bag holds this sequence (compared by content: bag bytes carry library versions)."""
-    import numpy as np
-
+def _read_bag(path: Path) -> tuple[np.ndarray, np.ndarray, Any] | None:
+    """A shipped bag's /wrench force and torque (N, 3) and its /pose track; None if it cannot be read."""
     from contact_state_estimator.io.bags import WrenchBag, read_poses
 
     try:
@@ -105,9 +103,16 @@ def sequence_bag_matches(seq: LabelledSequence, path: Path) -> bool:
             chunks = list(bag.chunks())
         poses = read_poses(path, '/pose')
     except Exception:  # noqa: BLE001 - any problem means: regenerate
+        return None
+    return np.vstack([c.force for c in chunks]), np.vstack([c.torque for c in chunks]), poses
+
+
+def sequence_bag_matches(seq: LabelledSequence, path: Path) -> bool:
+    """Whether the shipped bag holds this sequence (compared by content: bag bytes carry library versions)."""
+    read = _read_bag(path)
+    if read is None:
         return False
-    force = np.vstack([c.force for c in chunks])
-    torque = np.vstack([c.torque for c in chunks])
+    force, torque, poses = read
     planar = np.column_stack([force[:, 0], force[:, 1], torque[:, 2]])
     return planar.shape == seq.wrenches.shape and bool(np.allclose(planar, seq.wrenches, atol=1e-12)) and \
         len(poses) == len(seq.poses) and bool(np.allclose(poses.position[:, :2], seq.poses[:, :2], atol=1e-12))
@@ -141,16 +146,11 @@ def payload_recording() -> Any:
 
 def payload_bag_matches(path: Path) -> bool:
     """Whether the shipped payload bag holds :func:`payload_recording` (by content)."""
-    from contact_state_estimator.io.bags import WrenchBag, read_poses
     rec = payload_recording()
-    try:
-        with WrenchBag(path, '/wrench') as bag:
-            chunks = list(bag.chunks())
-        poses = read_poses(path, '/pose')
-    except Exception:  # noqa: BLE001 - any problem means: regenerate
+    read = _read_bag(path)
+    if read is None:
         return False
-    force = np.vstack([c.force for c in chunks])
-    torque = np.vstack([c.torque for c in chunks])
+    force, torque, poses = read
     return force.shape == rec.force.shape and bool(np.allclose(force, rec.force, atol=1e-12)) and \
         bool(np.allclose(torque, rec.torque, atol=1e-12)) and \
         bool(np.allclose(poses.orientation, rec.orientation, atol=1e-12))

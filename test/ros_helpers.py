@@ -140,6 +140,22 @@ def start(ros, **params) -> tuple[ContactStateEstimatorNode, Probe]:
     return node, probe
 
 
+#: The header stamps of the pose tests' sequences start here (s): a plausible clock, not zero.
+STAMP_T0 = 1000
+
+
+def stamp(t: float) -> tuple[int, int]:
+    """(sec, nanosec) of the header stamp ``STAMP_T0 + t``."""
+    ns = round((STAMP_T0 + t) * 1e9)
+    return ns // 10**9, ns % 10**9
+
+
+def wait_cell(node, timeout: float = 20.0) -> bool:
+    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
+    test, pose, _ = node._poses._latest
+    return node._poses.cells.wait_for(test, pose, timeout)
+
+
 def send(node, probe, msgs):
     """Publish one at a time, waiting until the node has taken each; return the new results."""
     first, published = len(probe.results), node.stats.published

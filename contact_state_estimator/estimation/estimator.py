@@ -182,10 +182,9 @@ class Estimator:
         """
         out = np.tile(np.asarray(self.payload, dtype=np.float64), (len(orientations), 1))
         if self.config.payload.from_pose:
-            for k, q in enumerate(np.asarray(orientations, dtype=np.float64).tolist()):
-                reading = self.config.payload.reading(q)
-                if reading is not None:
-                    out[k] = reading
+            readings = self.config.payload.readings(orientations)   # (NaN rows: unusable quaternions)
+            usable = np.isfinite(readings).all(axis=1)
+            out[usable] = readings[usable]
         return out
 
     def warm_from(self, other: Estimator) -> None:

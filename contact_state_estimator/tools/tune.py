@@ -179,9 +179,14 @@ def estimate(args: argparse.Namespace, out: TextIO) -> int:
           for a, u, n in zip(AXES, UNITS, noise)),
         *(f'# warning: {w}' for w in warnings),
         yaml.safe_dump(params, sort_keys=False, default_flow_style=None)])
-    if args.output:
-        write_text(args.output, text)
-        print(f'wrote {args.output}', file=sys.stderr)
+    return _write_params(text, args.output, out)
+
+
+def _write_params(text: str, output: str | None, out: TextIO) -> int:
+    """A proposed params file to ``output`` (saying so on standard error), else to ``out``; exit code 0."""
+    if output:
+        write_text(output, text)
+        print(f'wrote {output}', file=sys.stderr)
     else:
         out.write(text)
     return 0
@@ -424,12 +429,7 @@ def payload(args: argparse.Namespace, out: TextIO) -> int:
     text = '\n'.join([f'# Fitted by contact_state_tune payload from {args.recording} ({topic}, {args.pose_topic})',
                       *(f'# {line}' for line in fit.lines()),
                       yaml.safe_dump(params, sort_keys=False, default_flow_style=None)])
-    if args.output:
-        write_text(args.output, text)
-        print(f'wrote {args.output}', file=sys.stderr)
-    else:
-        out.write(text)
-    return 0
+    return _write_params(text, args.output, out)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from ros_helpers import EPS, TASK, pose_msg, send, start, wrench_msg
+from ros_helpers import EPS, TASK, pose_msg, send, start, wait_cell, wrench_msg
 from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
@@ -14,13 +14,6 @@ from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.tasks.synthetic import labelled_samples
 
 pytestmark = pytest.mark.skipif(compiled_input.loaded().serve is None, reason=compiled_input.loaded().status)
-
-
-
-def wait_cell(node, timeout: float = 20.0) -> bool:
-    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
-    test, pose, _ = node._poses._latest
-    return node._poses.cells.wait_for(test, pose, timeout)
 
 
 def _fields(msg):

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 from rcl_interfaces.srv import GetParameters
-from ros_helpers import TASK, pose_msg, send, start, until, wrench_msg
+from ros_helpers import STAMP_T0, TASK, pose_msg, send, stamp, start, until, wait_cell, wrench_msg
 
 from contact_state_estimator import compiled
 from contact_state_estimator.estimation.fusion import stale_note
@@ -17,19 +17,6 @@ from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator
 
 EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': MINI45_EPS[2]}
-T0 = 2000
-
-
-
-def wait_cell(node, timeout: float = 20.0) -> bool:
-    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
-    test, pose, _ = node._poses._latest
-    return node._poses.cells.wait_for(test, pose, timeout)
-
-
-def stamp(t: float) -> tuple[int, int]:
-    ns = round((T0 + t) * 1e9)
-    return ns // 10**9, ns % 10**9
 
 
 def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
@@ -68,7 +55,7 @@ def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
             # that pose's cell is solved and a later pose has used it: the estimate is then checked with the
             # configuration, whatever the load (the worker runs at nice 19: beside busy processes it can take
             # seconds a cell, and meanwhile the samples go unfiltered, soundly, and less often right)
-            assert until(lambda t=t: (node._poses._latest or (0, 0, 0.0))[2] >= T0 + t - 1e-6), 'no pose of time t'
+            assert until(lambda t=t: (node._poses._latest or (0, 0, 0.0))[2] >= STAMP_T0 + t - 1e-6), 'no pose of time t'
             if not node._poses.cells.wait_for(*node._poses._latest[:2], 0.0):
                 solving += 1
                 assert wait_cell(node, 120.0), 'cell not solved'

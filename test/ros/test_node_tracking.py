@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import TASK, pose_msg, send, start, wrench_msg
+from ros_helpers import TASK, pose_msg, send, stamp, start, wait_cell, wrench_msg
 from ros_helpers import until as poll_until
 from std_srvs.srv import Trigger
 
@@ -16,19 +16,6 @@ from contact_state_estimator.estimation.fusion import HELD
 from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator
 
 EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': MINI45_EPS[2]}
-T0 = 1000
-
-
-
-def wait_cell(node, timeout: float = 20.0) -> bool:
-    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
-    test, pose, _ = node._poses._latest
-    return node._poses.cells.wait_for(test, pose, timeout)
-
-
-def stamp(t: float) -> tuple[int, int]:
-    ns = round((T0 + t) * 1e9)
-    return ns // 10**9, ns % 10**9
 
 
 def feed(node, probe, seq, until: int | None = None):
