@@ -12,8 +12,11 @@ The signal is also remembered (:func:`stop_requested`): a :class:`Stopped`
 raised inside a compiled or foreign call (numba compiling, llvmlite's ctypes
 callbacks) can be swallowed ("Exception ignored") or turned into another
 error ("returned a result with an exception set"). The node then sees the
-request at its next step and still ends with exit 0; a swallowed one is
-not printed (``sys.unraisablehook``); and should the main thread be stuck in
+request at its next step and still ends with exit 0.  Nor is what such an
+interruption leaves behind printed (``sys.unraisablehook``): the swallowed
+:class:`Stopped` itself, and any error a half-built object's ``__del__``
+raises once a signal has arrived (llvmlite's ``ObjectRef`` interrupted in
+its ``__init__`` fails in ``__del__``: seen in CI).  And should the main thread be stuck in
 a long compilation meanwhile, the process ends with exit 0 after
 :data:`HARD_EXIT` s all the same.
 """
@@ -60,10 +63,15 @@ def _exit_now() -> None:
 
 
 def _quiet_stops(previous: Any) -> Any:
-    """An unraisable hook that drops a swallowed :class:`Stopped` and passes anything else on."""
+    """An unraisable hook that drops a swallowed :class:`Stopped`, and after a signal anything at all.
+
+    Before any signal, every other unraisable error is passed on (printed):
+    only the ending's own debris is kept quiet.
+    """
     def hook(unraisable: Any) -> None:
-        if not isinstance(unraisable.exc_value, Stopped):
-            previous(unraisable)
+        if isinstance(unraisable.exc_value, Stopped) or stop_requested():
+            return
+        previous(unraisable)
     return hook
 
 
