@@ -112,6 +112,30 @@ class Model:
                     out.append(self.place(p, theta, delta, c.point) - (c.a + t * (c.b - c.a)))
             return np.concatenate(out)
 
+        def jacobian(x: np.ndarray) -> np.ndarray:
+            """d residual / d (theta, delta, ts), exact (the place map is a rotation about the centre and a shift)."""
+            theta, ts = x[0], x[3:]
+            c_, s_ = math.cos(theta), math.sin(theta)
+            turn, d_turn = np.array([[c_, -s_], [s_, c_]]), np.array([[-s_, -c_], [c_, -s_]])
+            out = np.zeros((2 * len(contacts), len(x)))
+            for i, (c, t) in enumerate(zip(contacts, ts)):
+                rows, centre = slice(2 * i, 2 * i + 2), self.parts[c.part].centre
+                if c.kind == 'vertex_edge':   # the static edge's point moves with the part
+                    out[rows, 0] = -d_turn @ (c.a + t * (c.b - c.a) - centre)
+                    out[rows, 1:3] = -np.eye(2)
+                    out[rows, 3 + i] = -turn @ (c.b - c.a)
+                else:                         # the static vertex moves; the moving edge's point does not
+                    out[rows, 0] = d_turn @ (c.point - centre)
+                    out[rows, 1:3] = np.eye(2)
+                    out[rows, 3 + i] = -(c.b - c.a)
+            return out
+
+        def solved(intermediate_result: object) -> None:   # (scipy passes the result under this name only)
+            """Stop once the contacts hold to 1e-13 m (the acceptance below is 1e-7): on the many-solution
+            (under-determined) systems the solver would otherwise go on to its step limit."""
+            if getattr(intermediate_result, 'cost') <= 0.5e-26:
+                raise StopIteration
+
         lower = np.r_[-phi, -rho, -rho, np.zeros(len(contacts))] - 1e-15
         upper = np.r_[phi, rho, rho, np.ones(len(contacts))] + 1e-15
         found = []
@@ -128,10 +152,13 @@ class Model:
             theta = float(held[(k // 2) % len(held)]) if phi > 0 else 0.0
             if fixed:
                 sol = least_squares(lambda y, th=theta: residual(np.r_[th, y]), x0[1:],
-                                    bounds=(lower[1:], upper[1:]), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+                                    jac=lambda y, th=theta: jacobian(np.r_[th, y])[:, 1:],
+                                    bounds=(lower[1:], upper[1:]), method='dogbox', xtol=1e-15, ftol=1e-15,
+                                    gtol=1e-15, callback=solved)
                 x = np.r_[theta, sol.x]
             else:
-                sol = least_squares(residual, x0, bounds=(lower, upper), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+                sol = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), method='dogbox', xtol=1e-15,
+                                    ftol=1e-15, gtol=1e-15, callback=solved)
                 x = sol.x
             if np.max(np.abs(sol.fun)) <= 1e-7 and self.overlap_free(group, x[0], x[1:3]):   # 0.1 um
                 found.append((float(x[0]), x[1:3].copy(), x[3:].copy()))

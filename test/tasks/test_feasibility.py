@@ -94,8 +94,9 @@ def sampled_poses(name: str, members: tuple[str, ...]) -> list:
     rng = np.random.default_rng(zlib.crc32(f'{name}:{"+".join(members)}'.encode()))
     model = Model(enumerated_task(name))
     found = model.poses(list(members), rng, attempts=ATTEMPTS, enough=ENOUGH)
-    # a sliver of poses (two contacts that hold together at few angles): twice as many starts more
-    return found or model.poses(list(members), rng, attempts=2 * ATTEMPTS, enough=ENOUGH)
+    if len(found) < ENOUGH:   # a sliver of poses (two contacts that hold together at few angles): more starts
+        found += model.poses(list(members), rng, attempts=2 * ATTEMPTS, enough=ENOUGH - len(found))
+    return found
 
 
 # The tests of one task share its sampled poses: under pytest-xdist (--dist loadgroup) they run on one worker.
