@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares, nnls
@@ -130,10 +131,10 @@ class Model:
                     out[rows, 3 + i] = -(c.b - c.a)
             return out
 
-        def solved(intermediate_result: object) -> None:   # (scipy passes the result under this name only)
+        def solved(intermediate_result: Any) -> None:   # (scipy passes the result under this name only)
             """Stop once the contacts hold to 1e-13 m (the acceptance below is 1e-7): on the many-solution
             (under-determined) systems the solver would otherwise go on to its step limit."""
-            if getattr(intermediate_result, 'cost') <= 0.5e-26:
+            if intermediate_result.cost <= 0.5e-26:
                 raise StopIteration
 
         lower = np.r_[-phi, -rho, -rho, np.zeros(len(contacts))] - 1e-15
