@@ -92,17 +92,31 @@ def independent_exact_pose(data, members, pose, bounds, rng, tries=400):
 
     def place(q):   # the moving part's pose in the drawn frame -> static points in the moving frame
         x, y, yaw = q
-        return {k: (v - (x, y)) @ rot(-yaw).T for k, v in static.items()}
+        turn = rot(-yaw).T
+        return {k: (v - (x, y)) @ turn for k, v in static.items()}
 
-    def gap(name, parts):
-        (vp, vi), (ep, ei) = contacts[name]['vertex'], contacts[name]['edge']
-        if vp == 'moving':
-            p, poly = moving[vi], parts[ep]
-        else:
-            p, poly = parts[vp][vi], moving
-        a, b = poly[ei], poly[(ei + 1) % len(poly)]
-        t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0, 1)
-        return float(np.hypot(*(a + t * (b - a) - p)))
+    def to_moving(q, point):   # one static point in the moving frame (as place does, in plain floats)
+        c, s = math.cos(yaw := q[2]), math.sin(yaw)
+        dx, dy = point[0] - q[0], point[1] - q[1]
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def segment_gap(p, a, b):
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        t = min(max(((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / (ex * ex + ey * ey), 0.0), 1.0)
+        return math.hypot(a[0] + t * ex - p[0], a[1] + t * ey - p[1])
+
+    ends = {}   # name -> (the vertex, the edge's two ends), each a moving point or a static one (placed by q)
+    for name, spec in contacts.items():
+        (vp, vi), (ep, ei) = spec['vertex'], spec['edge']
+        poly = moving if vp != 'moving' else static[ep]
+        ends[name] = (vp != 'moving', moving[vi] if vp == 'moving' else static[vp][vi], poly[ei],
+                      poly[(ei + 1) % len(poly)])
+
+    def gap(name, q):
+        static_vertex, v, a, b = ends[name]
+        if static_vertex:
+            return segment_gap(to_moving(q, v), a, b)
+        return segment_gap(v, to_moving(q, a), to_moving(q, b))
 
     lo = np.array([pose.x - bounds.position / math.sqrt(2), pose.y - bounds.position / math.sqrt(2),
                    pose.yaw - bounds.orientation])
@@ -110,15 +124,14 @@ def independent_exact_pose(data, members, pose, bounds, rng, tries=400):
                    pose.yaw + bounds.orientation])
     for _ in range(tries):
         start = rng.uniform(lo, hi)
-        sol = least_squares(lambda q: [gap(n, place(q)) for n in members] + [0.0] * (3 - len(members)),
+        sol = least_squares(lambda q: [gap(n, q) for n in members] + [0.0] * (3 - len(members)),
                             start, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        parts = place(sol.x)
-        if max(gap(n, parts) for n in members) > 1e-9:
+        if max(gap(n, sol.x) for n in members) > 1e-9:
             continue
-        if any(gap(n, parts) <= 2 * CLEARANCE for n in contacts if n not in members):
+        if any(gap(n, sol.x) <= 2 * CLEARANCE for n in contacts if n not in members):
             continue
         block = Polygon(moving)
-        if all(block.intersection(Polygon(p)).area < 1e-12 for p in parts.values()):
+        if all(block.intersection(Polygon(p)).area < 1e-12 for p in place(sol.x).values()):
             return True
     return False
 
