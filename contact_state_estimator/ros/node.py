@@ -78,7 +78,7 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
-from . import blas_threads, compiled_input
+from . import blas_threads, callback_threads, compiled_input
 from .cpu_latency import PARAMETER as LATENCY
 from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
@@ -293,6 +293,8 @@ class ContactStateEstimatorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        #: The sets and the tare, one at a time, beside the other callbacks (callback_threads).
+        self._setting = callback_threads.setting_group(self)
         for spec in PARAMETERS:
             self.declare_parameter(spec.name, spec.default, descriptor(spec))
         for name in self._parameter_overrides:   # a name the node does not know is an error, not ignored
@@ -322,7 +324,7 @@ class ContactStateEstimatorNode(Node):
         self._estimate_pub = self.create_publisher(ContactEstimate, ESTIMATE_TOPIC, OUTPUT_QOS)
         self._task_pub = self.create_publisher(TaskDescription, TASK_TOPIC, TASK_QOS)
         self._diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self.create_service(Trigger, TARE_SERVICE, self._on_tare)
+        self.create_service(Trigger, TARE_SERVICE, self._on_tare, callback_group=self._setting)
         self.create_service(Classify, CLASSIFY_SERVICE, self._on_classify)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset_tracking)
         self._poses = PoseInput(self, lambda: self._snapshot, self.stats, self._warn, self._on_input_error)
@@ -1143,7 +1145,7 @@ def main(args: list[str] | None = None) -> int:
         # after this long when another wants it (Python's default is 5 ms): the wrench and pose threads'
         # Python work then waits at most about this long behind it.
         sys.setswitchinterval(SWITCH_INTERVAL)
-        executor = rclpy.get_global_executor()
+        executor = callback_threads.executor()
         executor.add_node(node)
         node.get_logger().info(fastdds)
         while rclpy.ok() and not stop_requested():

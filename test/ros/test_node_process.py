@@ -235,7 +235,8 @@ def test_a_signal_while_numba_compiles_ends_the_node_with_exit_0(tmp_path, delay
 
 
 def test_a_sigterm_during_a_task_reload_ends_the_node_at_once(tmp_path):
-    """The reload of a slow task (the peg: seconds) runs in the main thread; the signal ends it there."""
+    """The reload of a slow task (the peg: seconds) runs on the setting group's executor thread; the signal ends
+    the main thread at once, and the process within entry.HARD_EXIT s."""
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
     proc = _popen()
@@ -253,3 +254,57 @@ def test_a_sigterm_during_a_task_reload_ends_the_node_at_once(tmp_path):
         close_context(context, executor)
     assert code == 0 and 'Traceback' not in out, (code, out[-2000:])
     assert took < 3.0, took   # (not the load's seconds: a hang guard, not a timing; see the closing notes)
+
+
+def test_while_a_set_loads_a_task_the_other_services_answer():
+    """A task_file set builds the new task before it answers (so that a bad one is refused with its reason);
+    meanwhile get_parameters, ~/classify and ~/reset_tracking still answer, with the task in force (their
+    callbacks run beside the setting group's: ros/callback_threads.py).  Order, not timing, is asserted: each
+    answer comes while the set is pending.  A tare waits behind the set (it sets the bias: the same group)."""
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+
+    from contact_state_msgs.srv import Classify
+    proc = _popen()
+    context = new_context()
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        probe = Probe(context, executor)
+        name = '/contact_state_estimator'
+        setter = probe.node.create_client(SetParameters, f'{name}/set_parameters')
+        getter = probe.node.create_client(GetParameters, f'{name}/get_parameters')
+        classify = probe.node.create_client(Classify, f'{name}/classify')
+        reset = probe.node.create_client(Trigger, f'{name}/reset_tracking')
+        tare = probe.node.create_client(Trigger, f'{name}/tare')
+        for client in (setter, getter, classify, reset, tare):
+            assert client.wait_for_service(timeout_sec=20.0), client.srv_name
+        peg = Parameter('task_file', value=str(ROOT / 'config/tasks/peg_in_hole.yaml')).to_parameter_msg()
+        setting = setter.call_async(SetParameters.Request(parameters=[peg]))
+        probe.spin_until(lambda: False, 0.3)   # the request is out: the node builds the peg's domains
+        assert not setting.done(), 'the peg loaded within 0.3 s: this test needs a slower task'
+        tare_answer = tare.call_async(Trigger.Request())
+        answers = []
+        for _ in range(3):
+            got = getter.call_async(GetParameters.Request(names=['task_file']))
+            request = Classify.Request()
+            request.wrench.header.frame_id = 'block'
+            request.wrench.wrench.force.y, request.wrench.wrench.torque.z = 3.0, 0.12
+            classified = classify.call_async(request)
+            restarted = reset.call_async(Trigger.Request())
+            futures = (got, classified, restarted)
+            assert probe.spin_until(lambda futures=futures: all(f.done() for f in futures), 20.0)
+            answers.append((setting.done(), got.result().values[0].string_value, classified.result().result.task))
+        assert answers[0] == (False, str(ROOT / 'config/tasks/block_in_corner.yaml'), 'block_in_corner'), answers
+        assert restarted.result().success
+        assert probe.spin_until(setting.done, 60.0), 'the set did not answer'
+        assert setting.result().results[0].successful, setting.result().results[0].reason
+        assert not tare_answer.done() or setting.done()   # the tare ran after the set, never beside it
+        probe.spin_until(tare_answer.done, 30.0)   # (no wrench is streamed: it is refused after tare.timeout)
+        got = getter.call_async(GetParameters.Request(names=['task_file']))
+        assert probe.spin_until(got.done, 10.0)
+        assert got.result().values[0].string_value.endswith('peg_in_hole.yaml')
+    finally:
+        close_context(context, executor)
+        out = interrupt(proc)
+    assert proc.returncode == 0 and 'Traceback' not in out, out[-3000:]
