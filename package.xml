@@ -27,6 +27,8 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
+  <!-- highspy (the LP reference of the exactness tests) has no rosdep key: pip install highspy; the full
+       list of test requirements is requirements/test.txt -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -23,8 +23,8 @@ from itertools import permutations, product
 import math
 from typing import Sequence
 
+import highspy
 import numpy as np
-from scipy.optimize import linprog
 
 from contact_state_estimator import BasicContact
 
@@ -68,11 +68,35 @@ def _scale_for_choice(
         add({**{3 * i + axis: -1.0 for i in range(n)}, s: -e[axis]}, float(-g[axis]))
     cost = np.zeros(nvar)
     cost[s] = 1.0
-    bounds = [(None, None)] * (3 * n) + [(0, None)]
-    res = linprog(cost, A_ub=np.array(rows), b_ub=np.array(rhs), bounds=bounds, method='highs')
-    if res.status != 0:
+    return _minimum(cost, np.array(rows), np.array(rhs))
+
+
+#: One HiGHS solver, reused (HiGHS itself, as scipy's linprog(method='highs') calls it, without scipy's
+#: per-call option checks and conversions: those took three quarters of each call).
+_HIGHS = highspy.Highs()
+_HIGHS.setOptionValue('output_flag', False)
+
+
+def _minimum(cost: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """min cost . x subject to a x <= b, x free but its last entry >= 0: that entry at the optimum (inf: none)."""
+    rows, cols = a.shape
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = cols, rows
+    lp.col_cost_ = cost
+    lp.col_lower_ = np.r_[np.full(cols - 1, -highspy.kHighsInf), 0.0]
+    lp.col_upper_ = np.full(cols, highspy.kHighsInf)
+    lp.row_lower_ = np.full(rows, -highspy.kHighsInf)
+    lp.row_upper_ = b
+    nonzero = a != 0
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_ = np.r_[0, np.cumsum(nonzero.sum(axis=1))].astype(np.int32)
+    lp.a_matrix_.index_ = np.nonzero(nonzero)[1].astype(np.int32)
+    lp.a_matrix_.value_ = a[nonzero]
+    _HIGHS.passModel(lp)
+    _HIGHS.run()
+    if _HIGHS.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return math.inf
-    return float(res.x[s])
+    return float(_HIGHS.getSolution().col_value[cols - 1])
 
 
 def box_scale(
