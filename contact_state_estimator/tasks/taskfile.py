@@ -38,8 +38,12 @@ DWELL_MIN, DWELL_MAX = 1e-4, 3600.0
 CONTACT_KEYS = {'region', 'normal', 'friction', 'normal_uncertainty'}
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, refusing repeated mapping keys."""
+#: libyaml's parser when PyYAML was built with it (the wheels are), about ten times faster than PyYAML's own.
+_SAFE_LOADER: Any = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
+class _UniqueKeyLoader(_SAFE_LOADER):  # type: ignore[misc]
+    """PyYAML's SafeLoader (on libyaml's parser), refusing repeated mapping keys."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
@@ -52,7 +56,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 raise yaml.constructor.ConstructorError(
                     None, None, f'duplicate key {key!r}', key_node.start_mark)
             seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+        mapping: dict[Any, Any] = super().construct_mapping(node, deep=deep)
+        return mapping
 
 
 #: YAML 1.2 floats: PyYAML (YAML 1.1) reads ``1e-3`` or ``1e300`` (no dot) as strings, which nobody means.
@@ -77,7 +82,7 @@ def parse_yaml(text: str, source: str) -> Any:
     """Parse ``text`` safely: no aliases, no repeated keys, no nesting deeper than MAX_DEPTH."""
     try:
         depth = 0
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in yaml.parse(text, Loader=_SAFE_LOADER):
             if isinstance(event, yaml.AliasEvent):
                 line = event.start_mark.line + 1 if event.start_mark else '?'
                 raise TaskError(f'{source}: line {line}: YAML aliases are not allowed')
