@@ -1016,7 +1016,7 @@ def first_sample() -> list[str]:
             loops = compiled_loops.status()
             out = []
             label = 'none'
-            for trial in range(5):
+            for trial in range(FIRST_TRIALS):
                 context = Context()
                 rclpy.init(context=context)
                 node = ContactStateEstimatorNode(context=context, parameter_overrides=[
@@ -1052,7 +1052,7 @@ def first_sample() -> list[str]:
         compiled_loops.reset()
     firsts += _compiled_first(data)
     (plain, plain_gaps), (held, held_gaps) = idles
-    return ['## 5. First sample (in process, median of 5 node starts)', '',
+    return [f'## 5. First sample (in process, median of {FIRST_TRIALS} node starts)', '',
             '| CPU wake-up request | inner loops | after start | after a parameter set | steady state |',
             '|---|---|---|---|---|', *firsts, '',
             'The kernel is built with each configuration (at start, and in the parameter set), not on the '
@@ -1079,6 +1079,9 @@ def first_sample() -> list[str]:
 #: left out of the figures, and the bytes touched between two samples to evict the caches.
 PART_ROUNDS = 65
 PART_WARM_UPS = 5
+#: Node starts of the first-sample case, and rounds of each idle gap (the first 5 of them warm-ups).
+FIRST_TRIALS = 5
+IDLE_ROUNDS = 30
 EVICT_BYTES = 8 << 20
 
 
@@ -1149,7 +1152,7 @@ def _after_idle(node: Any) -> list[tuple[float, float, float]]:
     out = []
     for gap in (0.0, 0.0002, 0.001, 0.01, 0.05):
         path, fixed = [], []
-        for k in range(30):
+        for k in range(IDLE_ROUNDS):
             data = encode_wrench(10 + k, 0, 'block', [0.3, 4.0, 0.0, 0.0, 0.0, 0.16])
             time.sleep(gap)
             t = time.perf_counter()

@@ -266,7 +266,7 @@ def test_while_a_set_loads_a_task_the_other_services_answer():
     from std_srvs.srv import Trigger
 
     from contact_state_msgs.srv import Classify
-    proc = _popen()
+    proc = _popen(('-p', 'tare.timeout:=0.5'))   # (the tare below is refused: no wrench comes)
     context = new_context()
     executor = SingleThreadedExecutor(context=context)
     try:
@@ -284,6 +284,9 @@ def test_while_a_set_loads_a_task_the_other_services_answer():
         probe.spin_until(lambda: False, 0.3)   # the request is out: the node builds the peg's domains
         assert not setting.done(), 'the peg loaded within 0.3 s: this test needs a slower task'
         tare_answer = tare.call_async(Trigger.Request())
+        order: list[str] = []   # which answered first, the set or the tare
+        setting.add_done_callback(lambda _: order.append('set'))
+        tare_answer.add_done_callback(lambda _: order.append('tare'))
         answers = []
         for _ in range(3):
             got = getter.call_async(GetParameters.Request(names=['task_file']))
@@ -299,8 +302,10 @@ def test_while_a_set_loads_a_task_the_other_services_answer():
         assert restarted.result().success
         assert probe.spin_until(setting.done, 60.0), 'the set did not answer'
         assert setting.result().results[0].successful, setting.result().results[0].reason
-        assert not tare_answer.done() or setting.done()   # the tare ran after the set, never beside it
-        probe.spin_until(tare_answer.done, 30.0)   # (no wrench is streamed: it is refused after tare.timeout)
+        assert probe.spin_until(tare_answer.done, 30.0)
+        assert not tare_answer.result().success and 'tare.timeout' in tare_answer.result().message
+        probe.spin_until(lambda: len(order) == 2, 5.0)   # (rclpy runs done callbacks on the executor)
+        assert order == ['set', 'tare']   # the tare (0.5 s) ran after the set (seconds), never beside it
         got = getter.call_async(GetParameters.Request(names=['task_file']))
         assert probe.spin_until(got.done, 10.0)
         assert got.result().values[0].string_value.endswith('peg_in_hole.yaml')
