@@ -12,6 +12,12 @@
   is about 4 wake-ups, and 30-40 us of CPU, per input (measured: docs/performance.md).  With
   10 ms the event thread wakes at most every 10 ms per reader.
 
+  And the process's participant announces itself every 0.5 s instead of every 3 s
+  (leaseAnnouncement).  With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, a process that starts
+  after the node (contact_state_ctl, a recorder, a controller) only finds the node at the node's
+  next announcement: measured here, between 0 and 2.8 s with Fast DDS's 3 s, and at most 0.7 s
+  with this 0.5 s (docs/node.md).  The cost is one small discovery message every 0.5 s per peer.
+
   What it does not change: reliability, history, durability and depth (the node's QoS still
   sets them).  A lost sample is still repaired: a reader asks for it again in answer to a
   heartbeat, and the writers' heartbeat period (Fast DDS's default, 3 s) is far longer than 10 ms.
@@ -20,6 +26,18 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <participant profile_name="contact_state_estimator participant" is_default_profile="true">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>500000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
     <data_writer profile_name="contact_state_estimator writers" is_default_profile="true">
       <times>
         <nackSupressionDuration>

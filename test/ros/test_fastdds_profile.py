@@ -43,11 +43,14 @@ def test_fast_dds_parses_the_shipped_profile_without_a_complaint():
     assert 'XMLPARSER' not in done.stdout and 'Error' not in done.stdout, done.stdout[-2000:]
 
 
-def test_fast_dds_really_reads_the_variable_a_broken_copy_is_reported(tmp_path):
-    """Without this, a misspelt variable or element would pass the test above unnoticed."""
+@pytest.mark.parametrize('element', ['nackSupressionDuration', 'leaseAnnouncement'])
+def test_fast_dds_really_reads_the_variable_a_broken_copy_is_reported(tmp_path, element):
+    """Without this, a misspelt variable or element would pass the test above unnoticed (each of the two
+    settings: the writers' and the participant's)."""
     broken = tmp_path / 'broken.xml'
-    broken.write_text(PROFILE.read_text().replace('<nackSupressionDuration>', '<no_such_element>')
-                      .replace('</nackSupressionDuration>', '</no_such_element>'))
+    assert f'<{element}>' in PROFILE.read_text()
+    broken.write_text(PROFILE.read_text().replace(f'<{element}>', '<no_such_element>')
+                      .replace(f'</{element}>', '</no_such_element>'))
     done = _make_a_writer(broken)
     assert 'XMLPARSER' in done.stdout and 'no_such_element' in done.stdout, done.stdout[-2000:]
 
