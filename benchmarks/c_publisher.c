@@ -7,8 +7,12 @@
  * messages in all, on 'wrench' (reliable, depth 1000).  Pacing catches up: it publishes whatever
  * is due, then sleeps 0.2 ms.
  *
- * The protocol on its standard streams: once a subscriber has matched it prints "ready"; it starts
- * on a line "go"; when all are sent it writes the send times (int64 ns each) to argv[4] and prints
+ * The protocol on its standard streams: once a subscriber has matched it prints "ready"; then each
+ * line "warm" sends one warm-up input (the first row, stamped 2^31-1 s: the harness leaves its results
+ * out) and a line "go" starts the timed inputs.  The warm-ups come from this writer, not the harness's:
+ * a result of one proves that the node's reader has matched this writer too (its own match with the
+ * reader, the "ready", does not, and what it sends before that is lost).  When all are sent it writes
+ * the send times (int64 ns each) to argv[4] and prints
  * "done CPU_SECONDS ACHIEVED_RATE" (its own CPU while sending); it ends when its input closes.
  * node_bench.build_c_program() compiles it against the ROS headers and libraries it finds. */
 #include "rcl_setup.h"
@@ -69,7 +73,14 @@ int main(int argc, char **argv) {
   if (!matched) { fprintf(stderr, "no subscriber on 'wrench' within 30 s\n"); return 1; }
   printf("ready\n"); fflush(stdout);
   char line[64];
-  if (!fgets(line, sizeof line, stdin) || strncmp(line, "go", 2) != 0) { fprintf(stderr, "no go\n"); return 1; }
+  for (;;) {
+    if (!fgets(line, sizeof line, stdin)) { fprintf(stderr, "no go\n"); return 1; }
+    if (strncmp(line, "go", 2) == 0) break;
+    if (strncmp(line, "warm", 4) != 0) { fprintf(stderr, "unknown command %s", line); return 1; }
+    const int32_t warm_sec = INT32_MAX; const uint32_t warm_nanosec = 0;
+    memcpy(rows[0].buffer + 4, &warm_sec, 4); memcpy(rows[0].buffer + 8, &warm_nanosec, 4);
+    if (rcl_publish_serialized_message(&pub, &rows[0], NULL) != RCL_RET_OK) rcl_reset_error();
+  }
   const double cpu0 = cpu_seconds();
   const double start = seconds(CLOCK_MONOTONIC);
   long sent = 0;

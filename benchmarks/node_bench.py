@@ -754,10 +754,18 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         # At least WARM_UPS, and then on until the receiver has had a result from the node or echo (and an
         # estimate, when it counts them): seeing the receiver in the graph does not mean the node's or echo's
         # publishers have matched it, and on a loaded machine that can take seconds more.
+        # With the C publisher the warm-ups are its own (see c_publisher.c): a result of one shows that the
+        # node's reader has matched that writer, which the publisher's "ready" (its own match) does not.
+        if driver is not None and driver.stdout is not None and driver.stdout.readline().strip() != 'ready':
+            raise RuntimeError(f'the C publisher did not start (exit {driver.poll()})')
         warm_ups, ready = 0, Path(str(out) + '.ready')
         ready_by = time.monotonic() + READY_TIMEOUT
         while warm_ups < WARM_UPS or (not ready.exists() and time.monotonic() < ready_by):
-            pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
+            if driver is not None and driver.stdin is not None:
+                driver.stdin.write('warm\n')
+                driver.stdin.flush()
+            else:
+                pub.publish(wrench_msg([0, 0, 0], [0, 0, 0], 'block', sec=WARM_UP))
             warm_ups += 1
             time.sleep(Harness.warm_up_period)
         # The node's own count before the timed inputs (a best-effort reader may miss the first warm-ups while
@@ -775,8 +783,6 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                     if pose_rate else None)
         poses = _pose_templates(1000, moving) if pose_rate else []
         poses_sent = 0
-        if driver is not None and driver.stdout is not None and driver.stdout.readline().strip() != 'ready':
-            raise RuntimeError(f'the C publisher did not start (exit {driver.poll()})')
         cpu0, rss0 = _proc_stats(node_proc.pid)
         threads0 = _thread_cpu(node_proc.pid)
         self0, wall0 = _self_cpu(), time.monotonic()
