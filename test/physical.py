@@ -116,8 +116,7 @@ class Model:
         def jacobian(x: np.ndarray) -> np.ndarray:
             """d residual / d (theta, delta, ts), exact (the place map is a rotation about the centre and a shift)."""
             theta, ts = x[0], x[3:]
-            c_, s_ = math.cos(theta), math.sin(theta)
-            turn, d_turn = np.array([[c_, -s_], [s_, c_]]), np.array([[-s_, -c_], [c_, -s_]])
+            turn, d_turn = rot(theta), rot(theta + math.pi / 2)   # (d rot(theta) / d theta = rot(theta + pi/2))
             out = np.zeros((2 * len(contacts), len(x)))
             for i, (c, t) in enumerate(zip(contacts, ts)):
                 rows, centre = slice(2 * i, 2 * i + 2), self.parts[c.part].centre

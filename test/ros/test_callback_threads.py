@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from ros_helpers import start
 
 from contact_state_estimator.ros import callback_threads
@@ -32,12 +33,8 @@ def test_a_node_without_parameter_services_is_refused_clearly():
     rclpy.init(context=context)
     try:
         bare = rclpy.create_node('bare', context=context, start_parameter_services=False)
-        try:
+        with pytest.raises(RuntimeError, match=r'bare/set_parameters.*found 0'):
             callback_threads.setting_group(bare)
-        except RuntimeError as exc:
-            assert 'bare/set_parameters' in str(exc) and 'found 0' in str(exc)
-        else:
-            raise AssertionError('no error')
         bare.destroy_node()
     finally:
         rclpy.shutdown(context=context)

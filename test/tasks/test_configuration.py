@@ -96,7 +96,7 @@ def independent_exact_pose(data, members, pose, bounds, rng, tries=400):
         return {k: (v - (x, y)) @ turn for k, v in static.items()}
 
     def to_moving(q, point):   # one static point in the moving frame (as place does, in plain floats)
-        c, s = math.cos(yaw := q[2]), math.sin(yaw)
+        c, s = math.cos(q[2]), math.sin(q[2])
         dx, dy = point[0] - q[0], point[1] - q[1]
         return c * dx + s * dy, -s * dx + c * dy
 
