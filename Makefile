@@ -12,12 +12,21 @@ MSGS   := $(wildcard contact_state_msgs/msg/*.msg contact_state_msgs/srv/*.srv) 
 
 venv: $(STAMP)
 
+# The ~200 wheels go in with uv, itself from PyPI, byte-compiled as pip does (about 20 s against pip's
+# 65 s on a fresh clone here; the same versions and files).  uv does not read pip.conf: `make venv INSTALLER=pip` uses pip (its
+# index settings) instead, as does a machine where uv cannot be installed.  Then the interface
+# package's C build and the input loop's numba compile run side by side (neither needs the other).
+INSTALLER ?= uv
+PIP       := $(BIN)/python -m pip install --quiet --disable-pip-version-check
+UV        := $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python
+
 $(STAMP): requirements/run.txt requirements/test.txt requirements/colcon.txt setup.py package.xml $(MSGS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements/test.txt
-	$(BIN)/python scripts/build_interfaces.py contact_state_msgs --build-dir $(VENV)/build/contact_state_msgs
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e .
-	$(BIN)/python -m contact_state_estimator.ros.compiled_input config/tasks/block_in_corner.yaml
+	if test "$(INSTALLER)" = uv && $(PIP) uv; then $(UV) -r requirements/test.txt && $(UV) --no-deps -e .; \
+	else $(PIP) -r requirements/test.txt && $(PIP) --no-deps -e .; fi
+	$(BIN)/python scripts/build_interfaces.py contact_state_msgs --build-dir $(VENV)/build/contact_state_msgs & build=$$!; \
+	$(BIN)/python -m contact_state_estimator.ros.compiled_input config/tasks/block_in_corner.yaml; warm=$$?; \
+	wait $$build && test $$warm = 0
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -27,7 +36,10 @@ demo: $(STAMP)
 # `make test PYTEST_WORKERS=0` runs it in one process.
 PYTEST_WORKERS ?= auto
 
+# The package's and the benchmarks' bytecode is written first: the suite starts a few hundred Python
+# processes, each of which would otherwise compile them again where PYTHONDONTWRITEBYTECODE is set.
 test: $(STAMP)
+	$(BIN)/python -m compileall -q contact_state_estimator benchmarks
 	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup --durations=30
 
 # Every section with short runs (about 15 minutes on two cores); bench-long: full counts and the soaks (~2 h).
