@@ -36,3 +36,25 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # (SIGSEGV, SIGABRT, ...) prints each thread's Python stack on stderr, which most tests show when they report
 # a bad exit.
 os.environ.setdefault('PYTHONFAULTHANDLER', '1')
+
+
+def pytest_configure(config) -> None:
+    config.addinivalue_line('markers', 'heavy(seconds=10): runs for about that long on two workers; scheduled '
+                                       'before the rest, the longest first')
+
+
+def _heavy_seconds(item) -> float:
+    mark = item.get_closest_marker('heavy')
+    if mark is None:
+        return 0.0
+    return float(mark.args[0]) if mark.args else 10.0
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """The heavy tests first, the longest first; then the rest, in their order.
+
+    Under xdist the workers take tests in this order (after the groups, which its load-group
+    scheduler hands out first).  A long test that starts last keeps one worker busy while the other
+    has nothing left, so the long ones start early and the short ones fill the gaps at the end.
+    """
+    items.sort(key=lambda item: -_heavy_seconds(item))

@@ -27,9 +27,10 @@ from ros_helpers import Probe, close_context, interrupt, new_context, wrench_msg
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('contact_state_msgs', 'contact_state_estimator')
 COLCON = Path(sys.executable).parent / 'colcon'
-pytestmark = pytest.mark.skipif(
+# One worker builds the workspace and runs both tests on it (the build takes 35-45 s).
+pytestmark = [pytest.mark.xdist_group('colcon'), pytest.mark.heavy(35), pytest.mark.skipif(
     not COLCON.exists() or shutil.which('cmake') is None or shutil.which('g++') is None,
-    reason='colcon (requirements/colcon.txt), cmake or g++ missing')
+    reason='colcon (requirements/colcon.txt), cmake or g++ missing')]
 PY = f'python{sys.version_info.major}.{sys.version_info.minor}'
 
 

@@ -217,6 +217,7 @@ def run_page(page: Path, tmp_path: Path) -> list[str]:
     return skipped
 
 
+@pytest.mark.heavy(15)
 @pytest.mark.parametrize('page', PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_shell_command_of_the_docs_runs_or_is_checked(page, tmp_path):
     skipped = run_page(page, tmp_path)

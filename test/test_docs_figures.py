@@ -6,10 +6,12 @@ import subprocess
 import sys
 
 import matplotlib.image
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.heavy(9)
 def test_the_docs_figures_are_made_and_every_image_the_docs_show_exists(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / 'docs' / 'make_figures.py'), str(tmp_path)],
                           capture_output=True, text=True, timeout=600)

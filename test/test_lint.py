@@ -26,6 +26,7 @@ def test_ruff():
     assert result.returncode == 0, result.stdout + result.stderr
 
 
+@pytest.mark.heavy(14)
 def test_mypy_strict():
     result = subprocess.run([*_tool('mypy'), 'contact_state_estimator', 'scripts'], cwd=ROOT,
                             capture_output=True, text=True)

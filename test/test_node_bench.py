@@ -13,6 +13,9 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.heavy(40)
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Run first in every group's process: the harness's waits shortened (no figure is asserted here).

@@ -41,7 +41,9 @@ from contact_state_estimator.tasks.configuration import PlanarPose
 ROOT = Path(__file__).resolve().parents[2]
 GEOMETRIC = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 
-pytestmark = pytest.mark.skipif(compiled.loops() is None, reason=f'the loops are not compiled: {compiled.status()}')
+# One worker runs the module: its compiled functions are loaded once (a few seconds).
+pytestmark = [pytest.mark.xdist_group('message_path'),
+              pytest.mark.skipif(compiled.loops() is None, reason=f'the loops are not compiled: {compiled.status()}')]
 
 
 @pytest.fixture(scope='module')

@@ -76,6 +76,7 @@ def _one_line(exc: BaseException, path: str) -> None:
     assert '\n' not in str(exc) and path in str(exc), str(exc)
 
 
+@pytest.mark.heavy(9)
 @fuzz_settings(800)
 @given(csv_bytes())
 def test_any_bytes_end_in_rows_or_a_one_line_error(outcomes, data):

@@ -136,6 +136,7 @@ def independent_exact_pose(data, members, pose, bounds, rng, tries=400):
     return False
 
 
+@pytest.mark.heavy(20)
 def test_sound_against_an_independent_sampler(task):
     """Whatever exact pose the sampler finds near a measured pose, the test must allow (never exclude it)."""
     data = yaml.safe_load(TASK_FILE.read_text())

@@ -66,6 +66,7 @@ def mutation_outcomes():
     outcomes.report()
 
 
+@pytest.mark.heavy(8)
 @fuzz_settings(600)
 @given(st.one_of(values, task_like))
 def test_random_yaml_documents(random_outcomes, document):
@@ -95,6 +96,7 @@ def mutated(draw, base: str):
     return text
 
 
+@pytest.mark.heavy(15)
 @fuzz_settings(500)
 @given(mutated(EXPLICIT))
 def test_mutations_of_the_explicit_example(mutation_outcomes, text):

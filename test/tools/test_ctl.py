@@ -22,7 +22,9 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
 NAMESPACE = '/ctl_test'
 ROS = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
-pytestmark = pytest.mark.skipif(not (BIN / 'contact_state_ctl').exists(), reason='console scripts not installed')
+# One worker runs the module: its tests share one node process and one wrench stream.
+pytestmark = [pytest.mark.xdist_group('ctl'),
+              pytest.mark.skipif(not (BIN / 'contact_state_ctl').exists(), reason='console scripts not installed')]
 
 
 @pytest.fixture(scope='module')

@@ -219,6 +219,7 @@ os.kill(os.getpid(), signal.SIGSTOP)   # alive for DDS, but never acknowledges
 """
 
 
+@pytest.mark.heavy(12)
 @needs_scripts
 def test_replay_publish_warns_when_a_subscriber_does_not_acknowledge(bag, tmp_path):
     env = {**os.environ, 'ROS_DOMAIN_ID': str((int(os.environ.get('ROS_DOMAIN_ID', '30')) + 120) % 230)}
