@@ -32,9 +32,10 @@ $(STAMP): requirements/run.txt requirements/test.txt requirements/colcon.txt set
 demo: $(STAMP)
 	$(BIN)/contact_state_demo --params-file config/params/block_in_corner_mini45.yaml
 
-# The suite runs on every core (pytest-xdist; each worker its own ROS_DOMAIN_ID, see test/conftest.py):
-# `make test PYTEST_WORKERS=0` runs it in one process.
-PYTEST_WORKERS ?= auto
+# The suite runs on one worker more than there are cores (pytest-xdist; each worker its own ROS_DOMAIN_ID,
+# see test/conftest.py): a sixth of its test time is waiting (for DDS discovery, a node's start, a
+# benchmark's idle end), which the extra worker fills.  `make test PYTEST_WORKERS=0` runs it in one process.
+PYTEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 
 # The package's and the benchmarks' bytecode is written first: the suite starts a few hundred Python
 # processes, each of which would otherwise compile them again where PYTHONDONTWRITEBYTECODE is set.

@@ -41,6 +41,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .. import compiled
 from ..geometry.cones import FloatArray
 from .feasibility import (
     EDGE_VERTEX,
@@ -149,8 +150,10 @@ def _needs(solver: Solver, members: list[str], scene: Scene) -> str:
 
 def explicit_from_geometric(data: dict[str, Any], where: Where) -> dict[str, Any]:
     """The explicit task dict equivalent to a geometric one (``where`` reports errors)."""
-    # repr, not json: the parsed document may have keys of mixed types, which are errors found later
-    key = hashlib.sha256(repr([where.source, data]).encode()).hexdigest()
+    # repr, not json: the parsed document may have keys of mixed types, which are errors found later.
+    # The inner loops too: the compiled overlap test and shapely's can differ in the last bit of an area,
+    # and so the bisected ends of an interval in the last digits of a normal.
+    key = hashlib.sha256(repr([where.source, data, compiled.status()]).encode()).hexdigest()
     if key in _CACHE:
         copy: dict[str, Any] = json.loads(json.dumps(_CACHE[key]))   # a copy: callers may change it
         return copy

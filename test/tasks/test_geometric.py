@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from contact_state_estimator import TaskError, load_task
+from contact_state_estimator import TaskError, compiled, load_task
 from contact_state_estimator.tools.explicit import explicit_text
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -168,6 +168,21 @@ def test_corner_example_matches_its_explicit_file():
     for name, contacts in geometric.situation_contacts.items():
         _same_contacts(contacts, explicit.situation_contacts[name])
     # And the file is exactly what the documented command generates.
+    text = explicit_text('config/tasks/block_in_corner.yaml')
+    assert text == (ROOT / 'config' / 'tasks' / 'block_in_corner_explicit.yaml').read_text()
+
+
+def test_a_derivation_on_the_numpy_path_is_not_served_to_the_compiled_one(monkeypatch):
+    # The numpy path's overlap test (shapely) and the compiled one can differ in an area's last bit, and so
+    # the corner's derived normals in their last digits: each path has its own cache entries.
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv(compiled.ENV, 'off')
+    compiled.reset()
+    try:
+        explicit_text('config/tasks/block_in_corner.yaml')
+    finally:
+        monkeypatch.delenv(compiled.ENV)
+        compiled.reset()
     text = explicit_text('config/tasks/block_in_corner.yaml')
     assert text == (ROOT / 'config' / 'tasks' / 'block_in_corner_explicit.yaml').read_text()
 
