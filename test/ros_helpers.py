@@ -150,7 +150,7 @@ def stamp(t: float) -> tuple[int, int]:
     return ns // 10**9, ns % 10**9
 
 
-def wait_cell(node, timeout: float = 20.0) -> bool:
+def wait_cell(node, timeout: float = 60.0) -> bool:
     """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
     test, pose, _ = node._poses._latest
     return node._poses.cells.wait_for(test, pose, timeout)

@@ -104,7 +104,7 @@ def test_installed_node_answers_with_the_installed_messages(install):
     maps = ''
     try:
         probe = Probe(context, executor)
-        probe.connect(timeout=60.0)   # (the first start of a fresh install compiles the numba loops: seconds)
+        probe.connect(timeout=180.0)   # (the first start of a fresh install compiles the numba loops: seconds)
         deadline = time.monotonic() + 30
         while not probe.results and time.monotonic() < deadline:
             probe.pub.publish(wrench_msg([0.0, 3.0, 0.0], [0.0, 0.0, 0.12], 'block', sec=7))

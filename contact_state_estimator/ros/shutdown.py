@@ -11,8 +11,12 @@ with a traceback instead of 130, on a loaded machine).
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from typing import Iterator
+
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException
 
 
 def shut_down(context: Context | None = None) -> None:
@@ -22,3 +26,21 @@ def shut_down(context: Context | None = None) -> None:
     except RuntimeError:   # rclpy's RCLError
         if rclpy.ok(context=context):
             raise
+
+
+@contextmanager
+def interrupted_when_shut_down(context: Context | None = None) -> Iterator[None]:
+    """Inside: rclpy failing because a signal shut ``context`` down raises KeyboardInterrupt instead.
+
+    rclpy's SIGINT handler shuts the context down from its own thread.  A call the main thread is in
+    at that moment (a publisher's ``get_subscription_count``, an executor's ``spin_once``) then fails
+    with "context is invalid" before Python's KeyboardInterrupt arrives: a tool would end with that
+    traceback instead of its exit code for a Ctrl-C (seen on a loaded machine).  An error while the
+    context is still up is raised as it is.
+    """
+    try:
+        yield
+    except (RuntimeError, ExternalShutdownException) as exc:   # RuntimeError: rclpy's RCLError
+        if rclpy.ok(context=context):
+            raise
+        raise KeyboardInterrupt from exc

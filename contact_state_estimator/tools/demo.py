@@ -82,7 +82,7 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
     from contact_state_msgs.msg import ContactSituations  # noqa: PLC0415
 
     from ..ros.messages import wrench_msg  # noqa: PLC0415
-    from ..ros.shutdown import shut_down  # noqa: PLC0415
+    from ..ros.shutdown import interrupted_when_shut_down, shut_down  # noqa: PLC0415
 
     task = load_task(resolve_task_file(task_file))
     samples = labelled_samples(np.random.default_rng(2026), task, np.asarray(eps), per_situation)
@@ -108,43 +108,44 @@ def run_demo(params: Path, task_file: str, eps: Sequence[float], per_situation: 
               file=out, flush=True)
 
     try:
-        feeder = rclpy.create_node('contact_state_demo')
-        executor = SingleThreadedExecutor()
-        executor.add_node(feeder)
-        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        pub = feeder.create_publisher(WrenchStamped, 'wrench', reliable)
-        sub = feeder.create_subscription(ContactSituations, 'contact_situations', show, reliable)
-        deadline = time.monotonic() + timeout
-        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
-                and time.monotonic() < deadline and node.poll() is None:
-            executor.spin_once(timeout_sec=0.1)
-        if pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
-            print('error: the node did not come up', file=out)
-            return 1
-        # Discovery completes on each side at its own time: send a warm-up sample until
-        # its result comes back, so that no sample of the stream is lost.
-        while not warmed_up and time.monotonic() < deadline:
-            pub.publish(wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], task.frame_id, sec=WARM_UP))
-            end_wait = time.monotonic() + 0.2
-            while not warmed_up and time.monotonic() < end_wait:
+        with interrupted_when_shut_down():
+            feeder = rclpy.create_node('contact_state_demo')
+            executor = SingleThreadedExecutor()
+            executor.add_node(feeder)
+            reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+            pub = feeder.create_publisher(WrenchStamped, 'wrench', reliable)
+            sub = feeder.create_subscription(ContactSituations, 'contact_situations', show, reliable)
+            deadline = time.monotonic() + timeout
+            while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) \
+                    and time.monotonic() < deadline and node.poll() is None:
+                executor.spin_once(timeout_sec=0.1)
+            if pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+                print('error: the node did not come up', file=out)
+                return 1
+            # Discovery completes on each side at its own time: send a warm-up sample until
+            # its result comes back, so that no sample of the stream is lost.
+            while not warmed_up and time.monotonic() < deadline:
+                pub.publish(wrench_msg([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], task.frame_id, sec=WARM_UP))
+                end_wait = time.monotonic() + 0.2
+                while not warmed_up and time.monotonic() < end_wait:
+                    executor.spin_once(timeout_sec=0.05)
+            if not warmed_up:
+                print('error: no answer from the node', file=out)
+                return 1
+            print(f'feeding {len(samples)} wrenches of task {task.name!r} at {rate:g} Hz', file=out)
+            period = 1.0 / rate
+            next_time = time.monotonic()
+            for i, (label, w) in enumerate(samples):
+                labels[i] = label
+                pub.publish(wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], task.frame_id, sec=i))
+                next_time += period
+                while time.monotonic() < next_time:
+                    executor.spin_once(timeout_sec=max(0.0, next_time - time.monotonic()))
+            end = time.monotonic() + 5.0
+            while len(results) < len(samples) and time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
-        if not warmed_up:
-            print('error: no answer from the node', file=out)
-            return 1
-        print(f'feeding {len(samples)} wrenches of task {task.name!r} at {rate:g} Hz', file=out)
-        period = 1.0 / rate
-        next_time = time.monotonic()
-        for i, (label, w) in enumerate(samples):
-            labels[i] = label
-            pub.publish(wrench_msg([w[0], w[1], 0.0], [0.0, 0.0, w[2]], task.frame_id, sec=i))
-            next_time += period
-            while time.monotonic() < next_time:
-                executor.spin_once(timeout_sec=max(0.0, next_time - time.monotonic()))
-        end = time.monotonic() + 5.0
-        while len(results) < len(samples) and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        print(f'summary: {len(samples)} sent, {len(results)} received; {score.describe()}', file=out)
-        return 0 if score.compatible == len(results) == len(samples) else 1
+            print(f'summary: {len(samples)} sent, {len(results)} received; {score.describe()}', file=out)
+            return 0 if score.compatible == len(results) == len(samples) else 1
     finally:
         shut_down()
         node.send_signal(signal.SIGINT)

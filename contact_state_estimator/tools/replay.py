@@ -225,46 +225,47 @@ def publish(bag: WrenchBag, topic: str, rate: float | None, wait: float, out: Te
     from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: PLC0415
 
     from ..ros.messages import wrench_msg  # noqa: PLC0415
-    from ..ros.shutdown import shut_down  # noqa: PLC0415
+    from ..ros.shutdown import interrupted_when_shut_down, shut_down  # noqa: PLC0415
 
     rclpy.init()
     sent = 0
     try:
-        node = rclpy.create_node('contact_state_replay')
-        pub = node.create_publisher(WrenchStamped, topic,
-                                    QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        deadline = time.monotonic() + wait
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        if pub.get_subscription_count() == 0:
-            print(f'warning: nobody subscribes to {topic!r}; publishing anyway', file=out)
-        else:
-            time.sleep(delay)   # the subscriber may match this publisher later than we match it
-        start_wall: float | None = None
-        start_bag = 0
-        for chunk in bag.chunks():
-            for i in range(len(chunk)):
-                if rate is not None:
-                    if start_wall is None:
-                        start_wall, start_bag = time.monotonic(), int(chunk.bag_time[i])
-                    due = start_wall + (int(chunk.bag_time[i]) - start_bag) * 1e-9 / rate
-                    pause = due - time.monotonic()
-                    if pause > 0:
-                        time.sleep(pause)
-                pub.publish(wrench_msg(chunk.force[i], chunk.torque[i], chunk.frame_ids[i],
-                                       int(chunk.sec[i]), int(chunk.nanosec[i])))
-                sent += 1
-        subscribers = pub.get_subscription_count()
-        # A best-effort subscriber acknowledges nothing, so the wait below ends at once for it: the
-        # last messages may still be on their way out, and leaving now loses them (the last one was lost
-        # in 9 of 15 runs without this pause).
-        time.sleep(LINGER)
-        ack_wait = max(wait, 1.0)
-        ack_deadline = time.monotonic() + ack_wait
-        acked = False   # in short waits, so that Ctrl-C still ends the tool at once
-        while not acked and time.monotonic() < ack_deadline:
-            acked = pub.wait_for_all_acked(Duration(seconds=0.1))
-        node.destroy_node()
+        with interrupted_when_shut_down():
+            node = rclpy.create_node('contact_state_replay')
+            pub = node.create_publisher(WrenchStamped, topic,
+                                        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+            deadline = time.monotonic() + wait
+            while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if pub.get_subscription_count() == 0:
+                print(f'warning: nobody subscribes to {topic!r}; publishing anyway', file=out)
+            else:
+                time.sleep(delay)   # the subscriber may match this publisher later than we match it
+            start_wall: float | None = None
+            start_bag = 0
+            for chunk in bag.chunks():
+                for i in range(len(chunk)):
+                    if rate is not None:
+                        if start_wall is None:
+                            start_wall, start_bag = time.monotonic(), int(chunk.bag_time[i])
+                        due = start_wall + (int(chunk.bag_time[i]) - start_bag) * 1e-9 / rate
+                        pause = due - time.monotonic()
+                        if pause > 0:
+                            time.sleep(pause)
+                    pub.publish(wrench_msg(chunk.force[i], chunk.torque[i], chunk.frame_ids[i],
+                                           int(chunk.sec[i]), int(chunk.nanosec[i])))
+                    sent += 1
+            subscribers = pub.get_subscription_count()
+            # A best-effort subscriber acknowledges nothing, so the wait below ends at once for it: the
+            # last messages may still be on their way out, and leaving now loses them (the last one was lost
+            # in 9 of 15 runs without this pause).
+            time.sleep(LINGER)
+            ack_wait = max(wait, 1.0)
+            ack_deadline = time.monotonic() + ack_wait
+            acked = False   # in short waits, so that Ctrl-C still ends the tool at once
+            while not acked and time.monotonic() < ack_deadline:
+                acked = pub.wait_for_all_acked(Duration(seconds=0.1))
+            node.destroy_node()
     finally:
         shut_down()   # (a Ctrl-C's own shutdown may race this one)
     print(f'published {sent} messages from {bag.topic!r} on {topic!r}', file=out)

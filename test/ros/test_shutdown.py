@@ -45,3 +45,28 @@ def test_a_context_that_a_real_shutdown_won_is_no_error(monkeypatch):
     shutdown.shut_down(context)
     assert not context.ok()
     context.destroy()
+
+
+def test_a_publisher_of_a_context_a_signal_shut_down_raises_keyboard_interrupt():
+    """What the replay's publish mode met on a loaded machine: the Ctrl-C's shutdown before its KeyboardInterrupt."""
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.node import Node
+
+    context = new_context()
+    node = Node('shutdown_test', context=context)
+    pub = node.create_publisher(WrenchStamped, 'wrench', 10)
+    with pytest.raises(KeyboardInterrupt):
+        with shutdown.interrupted_when_shut_down(context):
+            rclpy.shutdown(context=context)   # as rclpy's signal handler does, from its own thread
+            pub.get_subscription_count()      # "publisher's context is invalid"
+    node.destroy_node()
+    context.destroy()
+
+
+def test_an_error_while_the_context_is_up_is_raised_as_it_is():
+    context = new_context()
+    with pytest.raises(RuntimeError, match='not a shutdown'):
+        with shutdown.interrupted_when_shut_down(context):
+            raise RuntimeError('not a shutdown')
+    shutdown.shut_down(context)
+    context.destroy()
