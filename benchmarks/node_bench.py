@@ -193,8 +193,9 @@ def wakeups_of(values: dict[str, str], default: int = -1) -> int:
 def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) -> int:
     """Receiver process: collect results until ``idle`` s without one; save arrivals and sets.
 
-    The idle clock counts only once the benchmark has sent its timed inputs (it writes ``out.sent``), so
-    a slow gap between the warm-ups and the run never ends the receiver early (at most 120 s in all).
+    The idle clock counts only once the benchmark has sent its timed inputs (it writes their count into
+    ``out.sent``), so a slow gap between the warm-ups and the run never ends the receiver early (at most
+    120 s in all).  Once it has a result for every timed input it ends at once, without the idle wait.
 
     It drains its subscription raw in the node's own input loop (``WrenchInput`` is generic), so that
     the receiver keeps up at 7 kHz; an executor callback per message would not.  With ``estimates``
@@ -229,8 +230,14 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
             ready[0] = True
             Path(str(out) + '.ready').write_text('1')
 
+    timed = [0, 0]   #: results and estimates of timed inputs (not warm-ups)
+
+    def timed_in(batch: list[bytes]) -> int:   # (header sec, after the 4-byte CDR encapsulation)
+        return sum(1 for data in batch if len(data) >= 8 and struct.unpack_from('<i', data, 4)[0] != WARM_UP)
+
     def on_batch(batch: list[bytes]) -> None:
         now = time.time_ns()
+        timed[0] += timed_in(batch)
         if lean:
             kept.extend(batch)
             arrivals.append((now, len(batch)))
@@ -257,13 +264,20 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
     if estimates:
         def count(batch: list[bytes]) -> None:
             estimated[0] += len(batch)
+            timed[1] += timed_in(batch)
             mark_ready()
         estimate_input = WrenchInput(node, ContactEstimate, 'contact_estimate', OUTPUT_QOS, count, print)
         estimate_input.start()
     start, sent = time.monotonic(), Path(str(out) + '.sent')   # (written once the timed inputs are out)
-    while (not sent.exists() or not (rows or kept) or time.monotonic() - last[0] < idle) and \
-            time.monotonic() - start < 120:
-        time.sleep(0.05)
+    expected = 0   #: the timed inputs, from out.sent (0 until it is read whole)
+    while time.monotonic() - start < 120:
+        if sent.exists() and not expected:
+            with contextlib.suppress(ValueError):
+                expected = int(sent.read_text())
+        every = 0 < expected <= timed[0] and (not estimates or expected <= timed[1])
+        if sent.exists() and (rows or kept) and (every or time.monotonic() - last[0] >= idle):
+            break
+        time.sleep(0.01)
     # The node's count is read from diagnostics (every second): wait for one sent after the last result (a
     # loaded machine can delay the node's executor thread by seconds), for at most 30 s more; the echoes send
     # none.
@@ -824,7 +838,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
                 next_rss += rss_every
             time.sleep(0.0002)
         achieved = sent / (time.perf_counter() - start)
-        Path(str(out) + '.sent').write_text('1')   # the receivers' idle clock may now end them
+        count_file = out.with_name('sent.tmp')   # the receivers' idle clock may now end them (read whole)
+        count_file.write_text(str(sent))
+        os.replace(count_file, str(out) + '.sent')
         self1 = _self_cpu()
         if driver is not None:   # the publisher's own figures
             achieved, self1 = achieved_c, self0 + driver_cpu

@@ -23,7 +23,7 @@ PRELUDE = """
 import json, sys
 sys.path.insert(0, 'benchmarks')
 import node_bench as nb
-nb.Harness.warm_up_period, nb.Harness.idle, nb.Harness.settle = 0.03, 1.0, 0.3
+nb.Harness.warm_up_period, nb.Harness.idle, nb.Harness.settle = 0.03, 3.0, 0.3   # (idle: see receive)
 nb.FIRST_TRIALS, nb.IDLE_ROUNDS, nb.PART_ROUNDS = 2, 8, 12   # (the first-sample case's loops: a table each)
 out = {'warm_ups': nb.WARM_UPS, 'status': nb.compiled_loops.status()}
 KEYS = ('sent', 'messages', 'accounted', 'drops', 'estimates', 'node_received', 'threads_us', 'loops', 'per_wakeup',
