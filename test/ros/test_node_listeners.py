@@ -100,8 +100,10 @@ def test_on_change_with_tracking_pairs_each_result_with_its_estimate(ros, how, m
         for msg in msgs(rows[one_by_one:]):
             probe.pub.publish(msg)
         assert probe.spin_until(lambda: node.stats.received >= len(rows))
-        probe.spin_until(lambda: len(probe.estimates) >= node.stats.published and
-                         len(probe.results) >= node.stats.published, 30.0)   # (a loaded machine is slow)
+        # Until the results account for every input: the node counts an input as received before it
+        # publishes its result, so "as many results as published" can hold with none yet (a CI run saw 0 of 80).
+        probe.spin_until(lambda: sum(r.samples for r in probe.results) >= len(rows) and
+                         len(probe.estimates) >= len(probe.results), 30.0)   # (a loaded machine is slow)
         results = probe.results
         if coalesce:   # the burst came in batches
             assert node._input.wakeups <= one_by_one + (len(rows) - one_by_one) // 2, node._input.wakeups
