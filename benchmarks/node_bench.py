@@ -277,7 +277,7 @@ def receive(out: Path, idle: float, estimates: bool = False, lean: bool = True) 
         every = 0 < expected <= timed[0] and (not estimates or expected <= timed[1])
         if sent.exists() and (rows or kept) and (every or time.monotonic() - last[0] >= idle):
             break
-        time.sleep(0.01)
+        time.sleep(0.05)
     # The node's count is read from diagnostics (every second): wait for one sent after the last result (a
     # loaded machine can delay the node's executor thread by seconds), for at most 30 s more; the echoes send
     # none.

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -70,9 +69,7 @@ def test_the_latest_request_goes_first_and_older_ones_are_dropped(task):
             solver.request(test, pose)
         assert solver.wait_for(test, poses[-1], 60.0)
         # The worker caches a cell before it calls on_solved: wait for the call too (a CI run got here first).
-        deadline = time.monotonic() + 60.0
-        while not order and time.monotonic() < deadline:
-            time.sleep(0.002)
+        assert solver.wait_idle(60.0)
         assert order[0] == poses[-1] or test.cell_of(order[0]) == test.cell_of(poses[-1])   # the newest first
         assert solver.dropped >= len(poses) - 2 and test.cached(poses[1]) is None   # the older ones never
     finally:
