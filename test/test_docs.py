@@ -58,7 +58,7 @@ QUOTED = {
         re.compile(r'^ +1 .* 4 +0\.0017', re.M), re.compile(r'^ +8 .* 3 +0\.0013', re.M),
         'recommendation: factor 1 '],
     ('tools.md', 'replay config/examples/block_in_corner_sequence'): [
-        'estimate: 13 changes; at the end seated (probability 0.999)'],
+        'estimate: 13 changes; at the end seated (probability 1.000)'],
     ('tools.md', 'contact_state_classify'): ['48 rows, 48 classified'],
     ('payload.md', 'tune payload config/examples/turning_payload'): [
         'mass 1.00019 kg, centre of mass [0.012003, -0.00801417, 0.059989] m',
@@ -69,7 +69,7 @@ QUOTED = {
 
 
 def _agreement_with_labels(out: Path) -> None:
-    """tools.md: "the estimate column matches the labels on 96.6 % of the samples (2319 of 2400)"."""
+    """tools.md: "the estimate column matches the labels on 96.7 % of the samples (2320 of 2400)"."""
     with (ROOT / 'config' / 'examples' / 'block_in_corner_sequence_labels.csv').open() as f:
         labels = [(float(row['start']), float(row['end']), row['situation']) for row in csv.DictReader(f)]
     with (out / 'sequence.csv').open() as f:
@@ -79,7 +79,7 @@ def _agreement_with_labels(out: Path) -> None:
     for row in rows:
         t = (int(row['bag_time_ns']) - first) * 1e-9
         same += row['estimate'] == next(name for start, end, name in labels if start <= t < end)
-    assert (same, len(rows)) == (2319, 2400)
+    assert (same, len(rows)) == (2320, 2400)
 
 
 #: Further checks of a command's output files: (page, a part of the command) -> a check of the output folder.

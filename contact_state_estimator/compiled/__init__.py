@@ -52,7 +52,7 @@ def _signatures(numba: Any) -> tuple[Any, Any, Any]:
     f8, i8 = types.float64, types.int64
     flags = types.Array(types.boolean, 1, 'C')(f8_2d, i8_1d, i8_1d, i8_1d, i8_1d, f8, f8, f8)
     # belief, move, explain, proper, rate, prior, fused, dt, weight, outlier, underflow, tie, outside, run,
-    # current, switch
+    # current, hold
     step = types.Tuple((i8, types.Array(types.float64, 1, 'C'), i8))(
         f8_1d, f8_2d, f8_2d, b1_2d, f8_1d, f8_1d, b1_1d, f8, f8, f8, f8, f8, i8, i8, i8, f8)
     one = types.Tuple((types.Array(types.boolean, 1, 'C'), types.Array(types.boolean, 1, 'C'), i8,

@@ -55,7 +55,7 @@ def separating_axis_flags(augmented: np.ndarray, piece_start: np.ndarray, piece_
 def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray,
                  rate: np.ndarray, prior: np.ndarray, fused: np.ndarray, dt: float, weight: float, outlier: float,
                  underflow: float, tie: float, outside: int, run: int, current: int,
-                 switch: float) -> tuple[int, np.ndarray, int]:
+                 hold: float) -> tuple[int, np.ndarray, int]:
     """(estimate, posterior, samples outside the fused set in a row) after one sample ``dt`` s after the last.
 
     :meth:`.Tracker.step`'s arithmetic (:func:`..estimation.tracking.step_numpy`
@@ -64,8 +64,8 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, prop
     the likelihood ``(1 - outlier) * best + outlier``, ``best`` the largest
     ``explain[s, t]`` over the minimal fused ``t`` (0 where ``s`` is not
     fused), scaled to a largest of 1 and raised to ``weight``; the estimate
-    the most probable (ties within ``tie`` to the first) if it is ``switch``
-    times as probable as the ``current`` one (or that is not fused), or
+    the most probable (ties within ``tie`` to the first), unless the
+    ``current`` one is fused and still at least ``hold`` probable, or
     after more than ``run`` samples outside the fused set the most probable
     fused situation (-1 if none).
     """
@@ -120,8 +120,8 @@ def tracker_step(belief: np.ndarray, move: np.ndarray, explain: np.ndarray, prop
         if posterior[s] >= largest * (1.0 - tie):
             estimate = s
             break
-    if current >= 0 and current != estimate and fused[current] and posterior[estimate] < switch * posterior[current]:
-        estimate = current   # not probable enough to replace the current estimate
+    if current >= 0 and current != estimate and fused[current] and posterior[current] >= hold:
+        estimate = current   # the current estimate is fused and not yet improbable: it stays
     if fused[estimate]:
         return estimate, posterior, 0
     outside += 1
@@ -145,7 +145,7 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
                 belief: np.ndarray, move: np.ndarray, explain: np.ndarray, proper: np.ndarray, rate: np.ndarray,
                 prior: np.ndarray, dt: float, weight: float, outlier: float, underflow: float, tie: float,
                 outside: int, run: int, current: int,
-                switch: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, int]:
+                hold: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, int]:
     """(compatible, fused, estimate, posterior, outside) of the sample ``(x, y, z)``.
 
     ``compatible`` is :func:`separating_axis_flags`, or all True when
@@ -161,7 +161,7 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
         for j in range(fused.shape[0]):
             fused[j] = compatible[j] and pose[j]
     estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, weight,
-                                                outlier, underflow, tie, outside, run, current, switch)
+                                                outlier, underflow, tie, outside, run, current, hold)
     return compatible, fused, estimate, posterior, outside
 
 

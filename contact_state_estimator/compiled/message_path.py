@@ -38,7 +38,7 @@ MAX_STRING = 1 << 16       #: longest frame_id read here (as :data:`..io.cdr.MAX
 # cfg_f: the sample's arithmetic (Estimator.in_plane), the tracker's constants
 SIGN, BIAS, TO_TASK, EPS, OUTLIER_AT, UNDERFLOW_AT, TIE_AT, MAX_STEP_AT, POSE_TIMEOUT = (
     0, 1, 7, 16, 19, 20, 21, 22, 23)
-CORRELATION_AT, MIN_EVIDENCE_AT, SWITCH_AT = 24, 25, 26
+CORRELATION_AT, MIN_EVIDENCE_AT, HOLD_AT = 24, 25, 26
 CFG_F = 27
 # cfg_i: the plane's axes, the frame check, the outputs, the tracker's outlier run
 AXIS_A, AXIS_B, AXIS_N, CHECK_FRAME, TO_SITUATIONS, TO_ESTIMATE, RUN_AT = 0, 1, 2, 3, 4, 5, 6
@@ -325,7 +325,7 @@ def track_message(data: np.ndarray, cfg_f: np.ndarray, cfg_i: np.ndarray, fused:
     estimate, posterior, outside = tracker_step(belief, move, explain, proper, rate, prior, fused, dt, weight,
                                                 cfg_f[OUTLIER_AT], cfg_f[UNDERFLOW_AT], cfg_f[TIE_AT],
                                                 state_i[OUTSIDE_AT], cfg_i[RUN_AT], state_i[ESTIMATE_AT],
-                                                cfg_f[SWITCH_AT])
+                                                cfg_f[HOLD_AT])
     for j in range(belief.shape[0]):   # Tracker.settle
         belief[j] = posterior[j]
     state_i[OUTSIDE_AT] = outside

@@ -143,14 +143,15 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('tracking.mean_dwell', 0.2, 'Expected time in one situation (a task file\'s dwell: '
                   'overrides it per situation): a situation lasts on between samples dt apart with probability '
                   'exp(-dt / mean_dwell)', 's', 0.0, 3600.0, True),
-    ParameterSpec('tracking.force_scale', 5.0, 'Scale of a loaded contact\'s force magnitude (exponential): '
+    ParameterSpec('tracking.force_scale', 1.0, 'Scale of a loaded contact\'s force magnitude (exponential): '
                   'a situation with a contact that the sample does not need explains it about '
                   'hidden force / force_scale times less well (docs/tracking.md)', 'N', 0.0, 1e6, True),
     ParameterSpec('tracking.correlation_time', 0.002, 'Time over which consecutive samples are not independent '
                   'evidence (forces change on the robot\'s time scale): a sample dt after the last counts as '
                   'min(1, dt / correlation_time) of one; 0: every sample counts fully', 's', 0.0, 1.0),
     ParameterSpec('tracking.outlier_rate', 0.01, 'Share of samples that say nothing about the situation '
-                  '(outliers): a situation the sample rules out keeps this likelihood, against at most 1',
+                  '(outliers, which look like any one of the S situations as often as another): a situation the '
+                  'sample rules out keeps the likelihood outlier_rate / S, against at most 1',
                   '', 0.0, 0.5, True),
     ParameterSpec('payload.mass', 0.0, 'Mass of what the sensor carries (gripper and part), whose weight is '
                   'subtracted from every reading as the tool turns (docs/payload.md); 0: no compensation', 'kg',

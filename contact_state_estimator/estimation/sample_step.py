@@ -22,7 +22,7 @@ import numpy as np
 from ..geometry.cones import BoolArray
 from .estimator import OK, Estimator, Sample
 from .fusion import Fusion, estimate_note_index, joined
-from .tracking import OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
+from .tracking import HOLD, OUTLIER_RUN, TIE, UNDERFLOW
 
 #: What :meth:`.Fusion.update_one` returns: (fused, configuration used, note, estimate, time in estimate).
 Tracked = tuple[BoolArray, bool, str, int, float]
@@ -69,8 +69,8 @@ class SampleStep:
         used = flags is not None
         compatible, fused, estimate, posterior, outside = self._loop(
             *self._arrays, x, y, z, uninformative, flags if used else self._no_pose, used,
-            belief, move, explain, proper, rate, prior, dt, weight, tracker.settings.outlier_rate, UNDERFLOW, TIE,
-            tracker.outside, OUTLIER_RUN, tracker.estimate, SWITCH)
+            belief, move, explain, proper, rate, prior, dt, weight, tracker.outlier_floor, UNDERFLOW, TIE,
+            tracker.outside, OUTLIER_RUN, tracker.estimate, HOLD)
         estimate = tracker.settle(int(estimate), posterior, int(outside), stamp)
         return (estimator.finish(wrench, compatible, uninformative),
                 (fused, used, joined(note, estimate_note_index(estimate, fused)), estimate,

@@ -13,11 +13,14 @@ of the model, one step per sample.  docs/tracking.md derives each part.
   situation ``s`` explains the sample with the factor
   ``max over the minimal fused t inside s of prod(rho_c, c in s but not t)``:
   1 for a minimal fused situation, about ``rho`` for each extra contact.
-  With probability ``outlier_rate`` the sample is an outlier, which is as
-  likely under every situation: the likelihood is
-  ``(1 - outlier_rate) * factor + outlier_rate``, and a situation that is
-  not fused gets ``outlier_rate``.  An uninformative sample (free is
-  fused) favours free by about ``1 / rho`` per contact.
+  ``outlier_rate`` of the samples are outliers (glitches), as likely under
+  every situation, and a glitch looks like the sample of any one of the
+  ``S`` situations as often as of another: a sample is a glitch that looks
+  like a given situation's with the chance ``q = outlier_rate / S``
+  (:attr:`Tracker.outlier_floor`), and the likelihood is
+  ``(1 - q) * factor + q``; a situation that is not fused gets ``q``.  An
+  uninformative sample (free is fused) favours free by about ``1 / rho``
+  per contact.
 - **Evidence per sample.**  Forces change on the robot's time scale, not
   the sensor's: at kHz rates, consecutive samples are not independent
   evidence.  A sample ``dt`` after the last counts as the share
@@ -27,21 +30,22 @@ of the model, one step per sample.  docs/tracking.md derives each part.
 - **Transitions.**  A situation lasts on between samples ``dt`` apart with
   probability ``exp(-dt / dwell)`` (its ``dwell`` from the task file, else
   ``mean_dwell``).  When it ends, the parts go to a situation that breaks
-  some of its contacts or makes some (any number at once), each equally
-  likely; a move that both breaks and makes contacts has :data:`SIDEWAYS`
-  times that weight.  A task file's ``transitions:`` map gives the only
-  successors of the situations it lists.
+  some of its contacts or makes some (any number at once); a move that
+  changes ``k`` contacts has the weight ``EACH_MORE ** (k - 1)``
+  (:data:`EACH_MORE`), and one that both breaks and makes contacts
+  :data:`SIDEWAYS` times that.  A task file's ``transitions:`` map gives
+  the only successors of the situations it lists.
 - **Estimate.**  The most probable situation (a tie within rounding,
-  :data:`TIE`, goes to the situation listed first); a new one replaces the
-  current estimate only when it is :data:`SWITCH` times as probable, while
-  the current one is in the fused set (a change of estimate has a cost).
+  :data:`TIE`, goes to the situation listed first); the current estimate
+  stays while it is in the fused set and at least :data:`HOLD` probable
+  (a change of estimate has a cost).
   If the estimate has been outside the samples' fused sets for more than
   :data:`OUTLIER_RUN` samples in a row, it is the most probable fused
   situation, or :data:`NONE` when nothing is compatible.  So the estimate
   is in the sample's fused set except during a run of at most
   ``OUTLIER_RUN`` samples.
 
-Every likelihood is at least ``outlier_rate`` and at most 1, and the belief
+Every likelihood is at least ``outlier_rate / S`` and at most 1, and the belief
 is normalised at every step: nothing underflows, whatever the parameters.
 """
 
@@ -71,10 +75,13 @@ TIE = 1e-9
 OUTLIER_RUN = 2
 #: The weight of a move that both breaks and makes contacts, against one that only breaks or only makes.
 SIDEWAYS = 0.1
+#: The weight of a move for each contact it changes beyond one: changing k at once is EACH_MORE ** (k - 1)
+#: as likely as changing one (lifting a block off a face breaks two at once, but less often than one).
+EACH_MORE = 0.2
 #: The estimate once nothing has been compatible for more than OUTLIER_RUN samples in a row.
 NONE = -1
-#: How many times as probable a situation must be to replace the current estimate (while that is fused).
-SWITCH = 10.0
+#: The current estimate stays while it is fused and at least this probable (a change of estimate has a cost).
+HOLD = 0.01
 #: The shortest time a sample's evidence counts for (s): samples with the same stamp still count this much.
 MIN_EVIDENCE_STEP = 1e-4
 #: The resolution box the node's defaults give (N, N, N*m): the TrackingSettings default.
@@ -86,7 +93,7 @@ class TrackingSettings:
     """The model's parameters: the node's ``tracking.*``, and the sensor's box and pose."""
 
     mean_dwell: float = 0.2        #: s, expected time in one situation (a task file's ``dwell`` overrides it)
-    force_scale: float = 5.0       #: N, the scale of a loaded contact's force magnitude
+    force_scale: float = 1.0       #: N, the scale of a loaded contact's force magnitude
     outlier_rate: float = 0.01     #: the share of samples that say nothing about the situation
     correlation_time: float = 0.002   #: s, samples closer than this are not independent evidence
     eps: tuple[float, float, float] = DEFAULT_EPS   #: the resolution box's half-widths, sensor axes
@@ -169,9 +176,10 @@ def successors(task: Task) -> BoolArray:
 def transitions(task: Task) -> FloatArray:
     """``(S, S)``: where a situation goes when it ends; each row sums to 1 (0: it has no successor).
 
-    Among the :func:`successors`, one that only breaks or only makes
-    contacts has weight 1, one that does both :data:`SIDEWAYS`; a task
-    file's ``transitions:`` list gives its successors weight 1 each.
+    Among the :func:`successors`, one that changes ``k`` contacts has the
+    weight ``EACH_MORE ** (k - 1)`` if it only breaks or only makes them,
+    :data:`SIDEWAYS` times that if it does both; a task file's
+    ``transitions:`` list gives its successors weight 1 each.
     """
     sets = [frozenset(s.contacts) for s in task.situations]
     allowed = successors(task)
@@ -180,7 +188,10 @@ def transitions(task: Task) -> FloatArray:
     for i, a in enumerate(sets):
         for j, b in enumerate(sets):
             if allowed[i, j]:
-                weights[i, j] = 1.0 if i in listed or a < b or b < a else SIDEWAYS
+                if i in listed:
+                    weights[i, j] = 1.0
+                else:
+                    weights[i, j] = EACH_MORE ** (len(a ^ b) - 1) * (1.0 if a < b or b < a else SIDEWAYS)
     totals = weights.sum(axis=1, keepdims=True)
     return np.asarray(np.divide(weights, totals, out=np.zeros_like(weights), where=totals > 0))
 
@@ -219,8 +230,8 @@ def posterior_after(belief: FloatArray, move: FloatArray, explain: FloatArray, p
 def choose(posterior: FloatArray, fused: BoolArray, outside: int, current: int) -> tuple[int, int]:
     """(the estimate, the samples in a row it has been outside the fused sets, this one included)."""
     best = most_probable(posterior)
-    if 0 <= current != best and fused[current] and posterior[best] < SWITCH * posterior[current]:
-        best = current   # not probable enough to replace the current estimate
+    if 0 <= current != best and fused[current] and posterior[current] >= HOLD:
+        best = current   # the current estimate is fused and not yet improbable: it stays
     if fused[best]:
         return best, 0
     outside += 1
@@ -263,10 +274,10 @@ class Tracker:
         if self.loops is not None:   # the same arithmetic in one compiled call
             estimate, posterior, outside = self.loops.tracker_step(
                 self.belief, self._move, self._explain, self._proper, self._rate, self.prior, flags, dt, weight,
-                self.settings.outlier_rate, UNDERFLOW, TIE, self.outside, OUTLIER_RUN, self.estimate, SWITCH)
+                self.outlier_floor, UNDERFLOW, TIE, self.outside, OUTLIER_RUN, self.estimate, HOLD)
             return self.settle(int(estimate), posterior, int(outside), stamp)
         posterior = posterior_after(self.belief, self._move, self._explain, self._proper, self._rate, self.prior,
-                                    flags, dt, weight, self.settings.outlier_rate)
+                                    flags, dt, weight, self.outlier_floor)
         estimate, outside = choose(posterior, flags, self.outside, self.estimate)
         return self.settle(estimate, posterior, outside, stamp)
 
@@ -298,6 +309,15 @@ class Tracker:
     def model(self) -> tuple[FloatArray, FloatArray, BoolArray, FloatArray, FloatArray]:
         """(move, explain, proper, rate, prior): the arrays :func:`compiled.inner_loops.tracker_step` takes."""
         return self._move, self._explain, self._proper, self._rate, self.prior
+
+    @property
+    def outlier_floor(self) -> float:
+        """The likelihood of a situation that the sample rules out: ``outlier_rate / S``.
+
+        A glitch looks like any one situation's sample as often as another's.  At least the smallest
+        positive float, so that a sample nothing is compatible with has a likelihood, however small the rate.
+        """
+        return max(self.settings.outlier_rate / len(self.names), math.ulp(0.0))
 
     @property
     def probability(self) -> float:

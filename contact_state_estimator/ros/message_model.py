@@ -24,7 +24,7 @@ from ..estimation.estimator import Estimator
 from ..estimation.fusion import COARSE, ESTIMATE_NOTES, NO_GEOMETRY, NO_POSE, UNSOLVED, Fusion, joined
 from ..estimation.output import OutputPolicy
 from ..estimation.parameters import ON_CHANGE
-from ..estimation.tracking import MAX_STEP, MIN_EVIDENCE_STEP, OUTLIER_RUN, SWITCH, TIE, UNDERFLOW
+from ..estimation.tracking import HOLD, MAX_STEP, MIN_EVIDENCE_STEP, OUTLIER_RUN, TIE, UNDERFLOW
 from ..io.cdr import EstimateEncoder, _string
 
 #: Bytes of each output buffer: a message that would not fit is left to the Python path.
@@ -61,9 +61,9 @@ class MessageModel:
         cfg_f[mp.EPS:mp.EPS + 3] = estimator._eps_list
         tracker = fusion.tracker
         if tracker is not None:
-            cfg_f[mp.OUTLIER_AT] = tracker.settings.outlier_rate
+            cfg_f[mp.OUTLIER_AT] = tracker.outlier_floor
             cfg_f[mp.CORRELATION_AT] = tracker.settings.correlation_time
-        cfg_f[mp.MIN_EVIDENCE_AT], cfg_f[mp.SWITCH_AT] = MIN_EVIDENCE_STEP, SWITCH
+        cfg_f[mp.MIN_EVIDENCE_AT], cfg_f[mp.HOLD_AT] = MIN_EVIDENCE_STEP, HOLD
         cfg_f[mp.UNDERFLOW_AT], cfg_f[mp.TIE_AT], cfg_f[mp.MAX_STEP_AT] = UNDERFLOW, TIE, MAX_STEP
         cfg_f[mp.POSE_TIMEOUT] = fusion.settings.pose_timeout
         cfg_i = np.zeros(mp.CFG_I, dtype=np.int64)

@@ -12,6 +12,7 @@ import pytest
 from contact_state_estimator import Task, load_task
 from contact_state_estimator.estimation.parameters import SPECS
 from contact_state_estimator.estimation.tracking import (
+    EACH_MORE,
     NONE,
     OUTLIER_RUN,
     SIDEWAYS,
@@ -60,7 +61,8 @@ def likelihoods(task: Task, settings: TrackingSettings, fused: np.ndarray) -> np
         if fused[s]:
             factor = max([math.prod(rho[c] for c in members - sets[t]) for t in range(len(sets))
                           if minimal[t] and sets[t] <= members] or [0.0])
-        out.append((1 - settings.outlier_rate) * factor + settings.outlier_rate)
+        glitch = settings.outlier_rate / len(sets)   # a glitch that looks like one given situation's sample
+        out.append((1 - glitch) * factor + glitch)
     return np.array(out)
 
 
@@ -75,8 +77,8 @@ def step_probability(task: Task, settings: TrackingSettings, i: int, j: int, dt:
     if names[i] in task.transitions:
         allowed = [names.index(n) for n in task.transitions[names[i]]]
         return (1 - stay) / len(allowed) if j in allowed else 0.0
-    weight = [0.0 if k == i else (1.0 if sets[k] < sets[i] or sets[i] < sets[k] else SIDEWAYS)
-              for k in range(len(sets))]
+    weight = [0.0 if k == i else EACH_MORE ** (len(sets[k] ^ sets[i]) - 1)
+              * (1.0 if sets[k] < sets[i] or sets[i] < sets[k] else SIDEWAYS) for k in range(len(sets))]
     return (1 - stay) * weight[j] / sum(weight)
 
 
@@ -158,9 +160,12 @@ def test_transitions_break_or_make_any_contacts_at_once_and_sideways_moves_are_r
     names = task.situation_names
     seated, free = names.index('seated'), names.index('free')
     assert move[seated, free] > 0   # all four contacts broken in one step
-    assert move[free, seated] == move[free, names.index('v1_on_floor')]   # made at once as likely as one
+    v1 = names.index('v1_on_floor')
+    # made at once, less likely than one: EACH_MORE for each contact beyond the first
+    assert move[free, seated] == pytest.approx(EACH_MORE ** 3 * move[free, v1])
+    assert move[seated, free] == pytest.approx(EACH_MORE ** 3 * move[seated, names.index('bottom_flat_v1_wall')])
     one, other = names.index('v1_on_floor'), names.index('v2_on_floor')   # break v1, make v2: sideways
-    assert move[one, other] == pytest.approx(SIDEWAYS * move[one, free])
+    assert move[one, other] == pytest.approx(SIDEWAYS * EACH_MORE * move[one, free])   # two contacts changed
     assert np.all(np.diag(move) == 0)
 
 
@@ -183,20 +188,28 @@ def test_a_contact_that_breaks_is_followed_at_once():
     assert tracker.estimate_name == 'free'
 
 
-def test_noise_only_samples_stay_free_and_an_outlier_costs_a_sample_at_most():
-    """The second failure: uninformative samples with outliers among them must not drift into contact."""
+def test_noise_only_samples_stay_free_and_an_outlier_costs_two_samples_at_most():
+    """The second failure: uninformative samples with outliers among them must not drift into contact.
+
+    A glitch that looks like one contact being made is, by the model, about as likely a real contact:
+    the estimate may follow it for that sample, and hold it for one more (HOLD), never longer.
+    """
     task = corner()
     tracker = Tracker(task, TrackingSettings())
     rng = np.random.default_rng(4)
     everything = np.ones(len(task.situations), dtype=bool)
-    estimates = []
+    estimates, outliers = [], []
     for k in range(3000):
-        if rng.uniform() < 0.01:   # an outlier: a random informative sample
+        outliers.append(rng.uniform() < 0.01)
+        if outliers[-1]:   # an outlier: a random informative sample
             row = flags_of(task, supersets_of(task, str(rng.choice(task.situation_names[1:]))))
         else:
             row = everything
         estimates.append(tracker.step(row, k * 1e-3))
-    assert np.mean(np.array(estimates) == task.situation_names.index('free')) == 1.0
+    off = np.array(estimates) != task.situation_names.index('free')
+    assert off.mean() < 0.01
+    for start in np.flatnonzero(off & ~np.r_[False, off[:-1]]):   # each run away from free
+        assert outliers[start] and not off[start + 2:start + 3].any(), start
 
 
 @pytest.mark.parametrize('truth', ['v1_on_floor', 'bottom_on_floor', 'left_edge_on_wall', 'seated'])
@@ -323,8 +336,8 @@ def test_an_uninformative_sample_favours_free_by_the_hidden_force_over_the_scale
     rho = dict(zip((c.name for c in task.contacts), unloaded(task, settings)))
     ratio = tracker.belief[names.index('v1_on_floor')] / tracker.belief[names.index('free')]
     assert ratio == pytest.approx(before[1] / before[0] * rho['v1_floor'], rel=1e-6)
-    assert rho['v1_floor'] == pytest.approx(hidden_force(task.contacts[0], settings.eps) / settings.force_scale,
-                                            rel=1e-2)
+    x = hidden_force(task.contacts[0], settings.eps) / settings.force_scale
+    assert rho['v1_floor'] == pytest.approx(x, rel=x)   # 1 - exp(-x) = x (1 - x / 2 + ...)
 
 
 def test_time_in_estimate_and_reset():

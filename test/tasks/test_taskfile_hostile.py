@@ -19,21 +19,31 @@ ROOT = Path(__file__).resolve().parents[2]
 GEOMETRIC = ROOT / 'config' / 'tasks' / 'block_in_corner.yaml'
 
 
+#: Wall time after which a load counts as hung (s). The bound on the work itself is on CPU time, which a
+#: loaded machine does not stretch: a test run beside two busy loops saw a 1000-contact refusal take > 5 s of
+#: wall time.
+HUNG = 60.0
+
+
 def load_within(path: str | Path, seconds: float = 5.0) -> BaseException | None:
-    """load_task in a thread; fails the test if it is still running after ``seconds``."""
+    """load_task in a thread; fails the test if it uses more than ``seconds`` of CPU, or hangs (HUNG s)."""
     outcome: list[BaseException | None] = []
+    used: list[float] = []
 
     def run() -> None:
+        start = time.thread_time()
         try:
             load_task(path)
             outcome.append(None)
         except BaseException as exc:  # noqa: BLE001 - returned to the test
             outcome.append(exc)
+        used.append(time.thread_time() - start)
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
-    thread.join(seconds)
-    assert outcome, f'load_task({path}) still running after {seconds} s'
+    thread.join(max(HUNG, seconds))
+    assert outcome, f'load_task({path}) still running after {max(HUNG, seconds)} s'
+    assert used[0] <= seconds, f'load_task({path}) used {used[0]:.1f} s of CPU (at most {seconds} s)'
     return outcome[0]
 
 
@@ -83,10 +93,8 @@ def _many_contacts(n: int) -> str:
 
 @pytest.mark.parametrize('n', [MAX_SITUATION_CONTACTS + 1, 100, 1000])
 def test_a_situation_with_many_contacts_is_refused_before_any_work(tmp_path, n):
-    start = time.perf_counter()
-    text = one_line_task_error(write(tmp_path, _many_contacts(n)))
+    text = one_line_task_error(write(tmp_path, _many_contacts(n)))   # within 5 s of CPU
     assert f'at most {MAX_SITUATION_CONTACTS} basic contacts' in text and 'situations.all' in text
-    assert time.perf_counter() - start < 5.0
 
 
 def test_a_5000_vertex_region_is_refused_before_any_work(tmp_path):
@@ -105,11 +113,9 @@ def test_the_total_work_of_a_task_is_bounded(tmp_path):
     contacts = ''.join(f'  c{i}:\n    region: {polygon}\n    normal: {0.3 * i}\n    friction: 1.5\n'
                        for i in range(MAX_SITUATION_CONTACTS))
     names = ', '.join(f'c{i}' for i in range(MAX_SITUATION_CONTACTS))
-    start = time.perf_counter()
     text = one_line_task_error(write(tmp_path, f'task: t\nbasic_contacts:\n{contacts}situations:\n'
-                                                f'  all: [{names}]\n'))
+                                                f'  all: [{names}]\n'))   # within 5 s of CPU
     assert f'more than {MAX_CONES} convex cones' in text, text
-    assert time.perf_counter() - start < 5.0
 
 
 @pytest.mark.parametrize(('old', 'new', 'key'), [
