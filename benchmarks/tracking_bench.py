@@ -142,7 +142,7 @@ def evaluate(task, seq: Sequence, test: ConfigurationTest | None, settings: Trac
 
 def section_tracking(quick: bool) -> list[str]:
     from bench import Level
-    seeds = range(1) if quick else range(Level.pick(1, 3))
+    seeds = range(1) if quick else range(Level.pick(6, 16))
     settings = FusionSettings()
     lines = ['## 7. The current situation: labelled sequences from an independent physical model', '',
              'From `test/physical_sequences.py`: joint poses from the independent least-squares sampler, forces in '
@@ -165,6 +165,7 @@ def section_tracking(quick: bool) -> list[str]:
         for poses in (True, False):
             metrics = {m: Metrics() for m in METHODS}
             share_num = share_den = 0
+            margins = []   # per sequence: the filter's accuracy minus the rule's, in points
             for seq in sequences:
                 result = evaluate(task, seq if poses else seq.without_poses(), test if poses else None,
                                   TrackingSettings(eps=EPS))
@@ -173,12 +174,16 @@ def section_tracking(quick: bool) -> list[str]:
                 share_den += len(decisive)
                 for m in METHODS:
                     metrics[m].add(seq, result[m], decisive)
+                margins.append(100 * (np.mean(result['filter'] == seq.truth) - np.mean(result['rule'] == seq.truth)))
             samples = sum(len(s.stamps) for s in sequences)
             lines += [f'### {name}, {"with" if poses else "without"} poses: {len(sequences)} sequences, '
                       f'{samples:,} samples ({len(task.situations)} situations; made in {made:.0f} s)', '',
                       '| method | accuracy | where decisive | rule share | flicker | delay median | delay p95 | '
                       'changes missed |', '|---|---|---|---|---|---|---|---|']
             lines += [metrics[m].row(m, share_num / max(share_den, 1)) for m in METHODS] + ['']
+            lines += [f'Per sequence, the filter\'s accuracy is at or above the rule\'s in '
+                      f'{sum(d >= 0 for d in margins)} of {len(margins)} (filter minus rule: '
+                      f'{min(margins):+.1f} to {max(margins):+.1f} points).', '']
         costs[f'{name} ({len(task.situations)} situations)'] = _step_cost(task)
     lines += ['### Cost of one tracker step', '', '| task | compiled | numpy |', '|---|---|---|']
     for label, (fast, slow) in costs.items():
