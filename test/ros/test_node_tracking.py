@@ -13,7 +13,7 @@ from std_srvs.srv import Trigger
 
 from contact_state_estimator import load_task
 from contact_state_estimator.estimation.fusion import HELD
-from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator
+from contact_state_estimator.tasks.sequences import CORNER_CHAINS, MINI45_EPS, SequenceGenerator, SequenceSettings
 
 EPS = {'epsilon.fx': MINI45_EPS[0], 'epsilon.fy': MINI45_EPS[1], 'epsilon.tau': MINI45_EPS[2]}
 
@@ -64,6 +64,31 @@ def test_a_labelled_sequence_over_dds_is_tracked(ros, sequence):
     assert set(last.fused) <= set(probe.results[-1].compatible) and last.note == ''
     assert [e.header.stamp.sec for e in estimates] == [r.header.stamp.sec for r in probe.results]
     assert last.time_in_estimate > 0.3
+
+
+def test_a_contact_that_breaks_is_followed_within_10_ms(ros):
+    """Issue 36, over DDS, force alone: the block flat on the floor lifts one vertex (v2 breaks).
+
+    After the break the fused set still holds bottom_on_floor (a contact may carry no force), and only
+    v1_on_floor is minimal: the estimate must drop the broken contact within 10 ms, and keep it dropped.
+    No near-zero-force pauses (a pause at the break would hide it by design); the generator's outliers stay.
+    """
+    task = load_task(TASK)
+    chain = [('free', 0.2), ('v1_on_floor', 0.3), ('bottom_on_floor', 0.3), ('v1_on_floor', 0.3)]
+    seq = SequenceGenerator(task, SequenceSettings(pause=0.0)).generate(chain, 5)
+    force_only = type(seq)(seq.names, seq.stamps, seq.wrenches, seq.truth, seq.pose_stamps[:0], seq.poses[:0],
+                           seq.segments, seq.outliers)
+    node, probe = start(ros, **EPS)
+    feed(node, probe, force_only)
+    got = [e.estimate for e in probe.estimates]
+    assert len(got) == len(seq.stamps)
+    truth = [seq.names[t] for t in seq.truth]
+    broke = next(k for k in range(1, len(truth)) if truth[k - 1] == 'bottom_on_floor' and truth[k] == 'v1_on_floor')
+    assert got[broke - 1] == 'bottom_on_floor'
+    followed = next(k for k in range(broke, len(got)) if got[k] == 'v1_on_floor')
+    assert seq.stamps[followed] - seq.stamps[broke] <= 0.010, seq.stamps[followed] - seq.stamps[broke]
+    after = got[followed:]
+    assert after.count('v1_on_floor') >= 0.99 * len(after), sorted(set(after))
 
 
 def test_an_old_pose_is_not_used_and_the_note_says_why(ros):
