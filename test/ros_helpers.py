@@ -151,9 +151,21 @@ def stamp(t: float) -> tuple[int, int]:
 
 
 def wait_cell(node, timeout: float = 60.0) -> bool:
-    """Until the latest pose's own configuration cell is solved (the worker solves it in the background)."""
+    """Until the latest pose's own configuration cell is solved and the samples use it.
+
+    The worker solves a cell in the background, caches it, and only then hands its flags to the samples:
+    until then they use the coarse cell's. Both must have happened (beside two busy loops a wrench once came
+    in between, and its note named the coarse cell).
+    """
     test, pose, _ = node._poses._latest
-    return node._poses.cells.wait_for(test, pose, timeout)
+    deadline = time.monotonic() + timeout
+    if not node._poses.cells.wait_for(test, pose, timeout):
+        return False
+
+    def in_use() -> bool:
+        latest = node._snapshot.fusion.latest_pose
+        return latest is not None and latest[0] is not None and not latest[2]
+    return until(in_use, max(deadline - time.monotonic(), 0.0))
 
 
 def send(node, probe, msgs):
