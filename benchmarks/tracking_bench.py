@@ -39,9 +39,11 @@ class Metrics:
     true_changes: int = 0
     delays: list[float] = field(default_factory=list)
     decisive_misses: int = 0   #: changes never reached into a situation decisive for DECISIVE_SPAN or more
+    accuracies: list[float] = field(default_factory=list)   #: each sequence's accuracy
 
     def add(self, seq: Sequence, estimate: np.ndarray, decisive: np.ndarray) -> None:
         hit = estimate == seq.truth
+        self.accuracies.append(float(hit.mean()))
         self.correct += int(hit.sum())
         self.total += len(hit)
         self.decisive_correct += int(hit[decisive].sum())
@@ -165,7 +167,6 @@ def section_tracking(quick: bool) -> list[str]:
         for poses in (True, False):
             metrics = {m: Metrics() for m in METHODS}
             share_num = share_den = 0
-            margins = []   # per sequence: the filter's accuracy minus the rule's, in points
             for seq in sequences:
                 result = evaluate(task, seq if poses else seq.without_poses(), test if poses else None,
                                   TrackingSettings(eps=EPS))
@@ -174,13 +175,13 @@ def section_tracking(quick: bool) -> list[str]:
                 share_den += len(decisive)
                 for m in METHODS:
                     metrics[m].add(seq, result[m], decisive)
-                margins.append(100 * (np.mean(result['filter'] == seq.truth) - np.mean(result['rule'] == seq.truth)))
             samples = sum(len(s.stamps) for s in sequences)
             lines += [f'### {name}, {"with" if poses else "without"} poses: {len(sequences)} sequences, '
                       f'{samples:,} samples ({len(task.situations)} situations; made in {made:.0f} s)', '',
                       '| method | accuracy | where decisive | rule share | flicker | delay median | delay p95 | '
                       'changes missed |', '|---|---|---|---|---|---|---|---|']
             lines += [metrics[m].row(m, share_num / max(share_den, 1)) for m in METHODS] + ['']
+            margins = [100 * (f - r) for f, r in zip(metrics['filter'].accuracies, metrics['rule'].accuracies)]
             lines += [f'Per sequence, the filter\'s accuracy is at or above the rule\'s in '
                       f'{sum(d >= 0 for d in margins)} of {len(margins)} (filter minus rule: '
                       f'{min(margins):+.1f} to {max(margins):+.1f} points).', '']

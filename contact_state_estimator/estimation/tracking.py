@@ -255,6 +255,10 @@ class Tracker:
         self._explain = np.ascontiguousarray(explained(task, settings))
         self._proper = np.ascontiguousarray(proper_subsets(task))
         self._rate = np.ascontiguousarray(end_rates(task, settings.mean_dwell))
+        #: The likelihood of a situation that the sample rules out: ``outlier_rate / S`` (a glitch looks like
+        #: any one situation's sample as often as another's), at least the smallest positive float, so that a
+        #: sample nothing is compatible with has a likelihood, however small the rate.
+        self.outlier_floor = max(settings.outlier_rate / n, math.ulp(0.0))
         #: The compiled step (:mod:`..compiled`), or None: numpy.
         self.loops: compiled.Loops | None = compiled.loops()
         self.reset()
@@ -309,15 +313,6 @@ class Tracker:
     def model(self) -> tuple[FloatArray, FloatArray, BoolArray, FloatArray, FloatArray]:
         """(move, explain, proper, rate, prior): the arrays :func:`compiled.inner_loops.tracker_step` takes."""
         return self._move, self._explain, self._proper, self._rate, self.prior
-
-    @property
-    def outlier_floor(self) -> float:
-        """The likelihood of a situation that the sample rules out: ``outlier_rate / S``.
-
-        A glitch looks like any one situation's sample as often as another's.  At least the smallest
-        positive float, so that a sample nothing is compatible with has a likelihood, however small the rate.
-        """
-        return max(self.settings.outlier_rate / len(self.names), math.ulp(0.0))
 
     @property
     def probability(self) -> float:

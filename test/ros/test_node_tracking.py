@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -76,8 +77,7 @@ def test_a_contact_that_breaks_is_followed_within_10_ms(ros):
     task = load_task(TASK)
     chain = [('free', 0.2), ('v1_on_floor', 0.3), ('bottom_on_floor', 0.3), ('v1_on_floor', 0.3)]
     seq = SequenceGenerator(task, SequenceSettings(pause=0.0)).generate(chain, 5)
-    force_only = type(seq)(seq.names, seq.stamps, seq.wrenches, seq.truth, seq.pose_stamps[:0], seq.poses[:0],
-                           seq.segments, seq.outliers)
+    force_only = dataclasses.replace(seq, pose_stamps=seq.pose_stamps[:0], poses=seq.poses[:0])
     node, probe = start(ros, **EPS)
     feed(node, probe, force_only)
     got = [e.estimate for e in probe.estimates]
