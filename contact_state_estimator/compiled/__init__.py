@@ -36,6 +36,7 @@ class Loops:
     sample_step: Callable[..., Any]
     version: str   #: numba's
     convex_overlap: Callable[..., Any] | None = None   #: the configuration test's overlap of convex parts
+    cell_solve: Callable[..., Any] | None = None       #: one situation's configuration test (:mod:`.cell_solve`)
 
 
 _lock = threading.Lock()
@@ -69,6 +70,17 @@ def _overlap_signature(numba: Any) -> Any:
                                        types.Array(types.float64, 3, 'C', readonly=True))
 
 
+def _cell_signature(numba: Any) -> Any:
+    types = numba.types
+    f8_2d = types.Array(types.float64, 2, 'C', readonly=True)
+    i8_1d = types.Array(types.int64, 1, 'C', readonly=True)
+    f8, i8 = types.float64, types.int64
+    # kinds, points, starts, ends, rows, k, rho, phi, cx, cy, parts, part_start, clip, clearance, tol, parallel,
+    # grid size, bisections, slide samples
+    return types.boolean(i8_1d, f8_2d, f8_2d, f8_2d, i8_1d, i8, f8, f8, f8, f8, f8_2d, i8_1d, f8_2d, f8, f8, f8,
+                         i8, i8, i8)
+
+
 def _calling(function: Any, **compiled: Any) -> Any:
     """``function`` with the names in ``compiled`` bound to those compiled functions (numba calls only those)."""
     names = {**function.__globals__, **compiled}
@@ -86,7 +98,7 @@ def _compile(numba: Any, function: Any, signature: Any) -> Any:
 
 #: The sources of every compiled function: numba's cache checks only the file a function is in, not the files of
 #: the functions it calls, so its cache is cleared when any of these changes (:func:`clear_stale_cache`).
-SOURCES = ('compiled/inner_loops.py', 'compiled/message_path.py', 'ros/compiled_input.py')
+SOURCES = ('compiled/inner_loops.py', 'compiled/message_path.py', 'compiled/cell_solve.py', 'ros/compiled_input.py')
 
 
 def clear_stale_cache() -> None:
@@ -132,12 +144,15 @@ def _load() -> tuple[Loops | None, str]:
     except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version
         return None, f'numpy (numba not available: {exc})'
     try:
+        from . import cell_solve
+
         flags, step, one = _signatures(numba)
         flags_loop = _compile(numba, _source.separating_axis_flags, flags)
         step_loop = _compile(numba, _source.tracker_step, step)
         both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
         loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
-                       _compile(numba, _source.convex_overlap, _overlap_signature(numba)))
+                       _compile(numba, _source.convex_overlap, _overlap_signature(numba)),
+                       cell_solve.compile_with(numba.njit, _cell_signature(numba)))
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
     return loaded, f'compiled (numba {loaded.version})'

@@ -33,13 +33,26 @@ from collections import OrderedDict
 from dataclasses import dataclass
 import math
 import threading
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
+from .. import compiled
 from ..geometry.cones import BoolArray, FloatArray
 from .enumeration import exactly
-from .feasibility import EDGE_VERTEX, TOL, ContactGeometry, Scene, Solver, Uncertainty
+from .feasibility import (
+    BISECTIONS,
+    CLEARANCE,
+    EDGE_VERTEX,
+    GRID,
+    PARALLEL,
+    SLIDE_SAMPLES,
+    TOL,
+    ContactGeometry,
+    Scene,
+    Solver,
+    Uncertainty,
+)
 from .geometric import TaskGeometry
 
 #: Cells kept in the cache (each a few hundred bytes).
@@ -101,13 +114,14 @@ def scene_at(geometry: TaskGeometry, pose: PlanarPose, bounds: PoseBounds,
         else:                       # a moving vertex on a static edge, whose normal turns with it
             contacts.append(ContactGeometry(c.name, c.kind, c.part, c.point, moved(c.a), moved(c.b),
                                             c.edge_normal - pose.yaw))
-    return Scene(scene.moving, static, groups, dict(scene.group_of)), contacts
+    return scene.rigidly_moved(static, groups), contacts
 
 
 def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
-    return float(np.hypot(*(a + t * ab - p)))
+    px, py, ax, ay, bx, by = float(p[0]), float(p[1]), float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    ux, uy = bx - ax, by - ay
+    t = min(max(((px - ax) * ux + (py - ay) * uy) / max(ux * ux + uy * uy, 1e-300), 0.0), 1.0)
+    return math.hypot(ax + t * ux - px, ay + t * uy - py)
 
 
 def out_of_reach(scene: Scene, contacts: Sequence[ContactGeometry]) -> set[str]:
@@ -121,14 +135,14 @@ def out_of_reach(scene: Scene, contacts: Sequence[ContactGeometry]) -> set[str]:
         unc = scene.groups[scene.group_of[c.part]]
         static = [c.a, c.b] if c.kind != EDGE_VERTEX else [c.point]
         reach = math.sqrt(2.0) * unc.position + unc.orientation * max(
-            float(np.hypot(*(np.asarray(p) - unc.centre))) for p in static)
-        if _distance_to_segment(np.asarray(c.point), np.asarray(c.a), np.asarray(c.b)) > reach + 2 * TOL:
+            math.hypot(float(p[0]) - unc.centre[0], float(p[1]) - unc.centre[1]) for p in static)
+        if _distance_to_segment(c.point, c.a, c.b) > reach + 2 * TOL:
             far.add(c.name)
     return far
 
 
 def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], pose: PlanarPose,
-                  bounds: PoseBounds) -> BoolArray:
+                  bounds: PoseBounds, use_compiled: bool = True) -> BoolArray:
     """``(S,)``: the configuration-compatible situations at ``pose`` (exact for these bounds).
 
     A situation is the set of contacts that touch, so it is compatible when a
@@ -139,9 +153,18 @@ def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], p
     derived contacts (free, or contacts given explicitly) needs only its
     derived contacts not to hold: free is compatible unless every pose within
     the bounds has some contact touching.
+
+    With the compiled loops (and convex parts), each situation is one call of
+    :func:`..compiled.cell_solve.clear_pose_exists`, the same steps as the numpy
+    solver's in one loop; ``use_compiled`` False takes the numpy solver.
     """
     scene, contacts = scene_at(geometry, pose, bounds)
     far = out_of_reach(scene, contacts)
+    loops = compiled.loops() if use_compiled else None
+    if loops is not None and loops.cell_solve is not None:
+        answer = _compiled_answer(loops.cell_solve, scene, contacts, far, situations)
+        if answer is not None:
+            return answer
     solver = Solver(scene, contacts, refine=False)
     names = list(geometry.contacts)
     out = np.ones(len(situations), dtype=bool)
@@ -152,6 +175,39 @@ def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], p
             continue   # free: some pose within the bounds touches nothing (checked by the task file)
         out[j] = not far.intersection(derived) and solver.feasible(derived) and \
             exactly(solver, derived, others)
+    return out
+
+
+def _compiled_answer(cell: Callable[..., bool], scene: Scene, contacts: Sequence[ContactGeometry], far: set[str],
+                     situations: Sequence[Sequence[str]]) -> BoolArray | None:
+    """:func:`compatible_at` by the compiled loop, or None where a part is not convex (the numpy solver's case)."""
+    arrays = {g: scene.convex_arrays(g) for g in scene.groups}
+    if any(a is None for a in arrays.values()):
+        return None
+    index = {c.name: i for i, c in enumerate(contacts)}
+    group_of = {c.name: scene.group_of[c.part] for c in contacts}
+    kinds = np.array([1 if c.kind == EDGE_VERTEX else 0 for c in contacts], dtype=np.int64)
+    points, starts, ends = (np.array([np.asarray(getattr(c, f), dtype=np.float64) for c in contacts],
+                                     dtype=np.float64).reshape(-1, 2) for f in ('point', 'a', 'b'))
+    out = np.ones(len(situations), dtype=bool)
+    for j, members in enumerate(situations):
+        derived = [m for m in members if m in index]
+        if not derived:
+            continue
+        if far.intersection(derived):
+            out[j] = False
+            continue
+        for group in sorted({group_of[m] for m in derived}):
+            mine = sorted(m for m in derived if group_of[m] == group)   # the solver's order (pair, slide base)
+            others = [n for n in index if n not in derived and n not in far and group_of[n] == group]
+            rows = np.array([index[n] for n in mine + others], dtype=np.int64)
+            clip, parts, part_start = arrays[group]   # type: ignore[misc]
+            unc = scene.groups[group]
+            if not cell(kinds, points, starts, ends, rows, len(mine), float(unc.position), float(unc.orientation),
+                        float(unc.centre[0]), float(unc.centre[1]), parts, part_start, clip, CLEARANCE, TOL,
+                        PARALLEL, GRID, BISECTIONS, SLIDE_SAMPLES):
+                out[j] = False
+                break
     return out
 
 

@@ -107,18 +107,42 @@ class Scene:
     groups: Mapping[str, Uncertainty]     #: group name -> its bounds
     group_of: Mapping[str, str]           #: static part -> group name
     check_overlap: bool = True            #: False: the paper's per-contact view (each contact on its own)
-    _moving_poly: Polygon = field(init=False, repr=False, compare=False)
+    #: Filled in by :meth:`rigidly_moved` (what stays the same when the static parts move), else computed here.
+    _derived: tuple[Polygon, FloatArray | None, dict[str, bool]] | None = field(default=None, repr=False,
+                                                                                compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, '_moving_poly', Polygon(self.moving))
-        # Convex parts (the usual case) are clipped by the compiled loop, where it is there: 10-50x shapely's
-        # vectorised intersection on a few hundred poses.  The moving polygon, counter-clockwise, is the clip.
-        moving = np.asarray(self.moving, dtype=np.float64)
-        ccw = moving if _signed_area(moving) > 0 else moving[::-1]
-        object.__setattr__(self, '_clip', np.ascontiguousarray(ccw) if _convex(moving) else None)
-        object.__setattr__(self, '_convex', {name: _convex(np.asarray(p, dtype=np.float64))
-                                             for name, p in self.static.items()})
+        if self._derived is None:
+            # Convex parts (the usual case) are clipped by the compiled loop, where it is there: 10-50x shapely's
+            # vectorised intersection on a few hundred poses.  The moving polygon, counter-clockwise, is the clip.
+            moving = np.asarray(self.moving, dtype=np.float64)
+            ccw = moving if _signed_area(moving) > 0 else moving[::-1]
+            object.__setattr__(self, '_derived', (
+                Polygon(self.moving), np.ascontiguousarray(ccw) if _convex(moving) else None,
+                {name: _convex(np.asarray(p, dtype=np.float64)) for name, p in self.static.items()}))
+        assert self._derived is not None
+        object.__setattr__(self, '_moving_poly', self._derived[0])
+        object.__setattr__(self, '_clip', self._derived[1])
+        object.__setattr__(self, '_convex', self._derived[2])
 
+    def rigidly_moved(self, static: Mapping[str, FloatArray], groups: Mapping[str, Uncertainty]) -> Scene:
+        """The same parts, each static one moved rigidly to ``static`` (so still convex or not), with ``groups``."""
+        return Scene(self.moving, static, groups, dict(self.group_of), self.check_overlap, self._derived)
+
+    def convex_arrays(self, group: str) -> tuple[FloatArray, FloatArray, np.ndarray] | None:
+        """(clip, parts, part_start) for :mod:`..compiled.cell_solve`, or None if a part of ``group`` is not convex.
+
+        ``clip``: the moving polygon, counter-clockwise; ``parts``: the group's static polygons one after
+        another, polygon p being ``parts[part_start[p]:part_start[p + 1]]``.
+        """
+        clip = self._clip   # type: ignore[attr-defined]
+        members = self.parts_of(group)
+        if clip is None or not all(self._convex[p] for p in members):   # type: ignore[attr-defined]
+            return None
+        polygons = [np.asarray(self.static[p], dtype=np.float64).reshape(-1, 2) for p in members]
+        start = np.cumsum([0] + [len(p) for p in polygons]).astype(np.int64)
+        parts = np.ascontiguousarray(np.vstack(polygons)) if polygons else np.zeros((0, 2))
+        return clip, parts, start
 
     def without_overlap(self) -> Scene:
         """The same scene, with the parts free to overlap (contacts considered one by one)."""
@@ -149,7 +173,8 @@ class Scene:
                     and self._convex[part]:   # type: ignore[attr-defined]
                 area, perimeter = loops.convex_overlap(clip, np.ascontiguousarray(moved, dtype=np.float64))
             else:
-                common = shapely.intersection(self._moving_poly, shapely.polygons(moved))
+                common = shapely.intersection(self._moving_poly,  # type: ignore[attr-defined]
+                                            shapely.polygons(moved))
                 area, perimeter = shapely.area(common), shapely.length(common)
             out |= 2 * area > TOL * np.maximum(perimeter, 1e-300)
         return out
