@@ -597,6 +597,11 @@ def get_params(duration: float, rate: float) -> int:
     import rclpy
 
     node, client = _service_client('node_bench_queries', GetParameters, 'get_parameters')
+    # One call before the timed ones, then "ready": the harness starts the run once this process has been
+    # discovered and answered (a new participant's discovery is not a 5 Hz query's cost: see section_poses).
+    future = client.call_async(GetParameters.Request(names=['epsilon.fx']))
+    rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+    print('ready', flush=True)
     end = time.monotonic() + duration
     answers: list[float] = []
     while time.monotonic() < end:
@@ -612,6 +617,19 @@ def get_params(duration: float, rate: float) -> int:
 
 #: The pose stream of the pose cases: the corner's drawn (seated) pose, or moving about it (m, rad).
 POSE_MOTION = (0.002, 0.02)
+
+
+#: Seconds into a run after which its latency counts as steady (``p99_steady_ms``): every run's first tenths of a
+#: second have stalls of up to ~0.1 s, with or without poses (the node's first seconds at full rate).
+STEADY_AFTER = 1.0
+
+
+def _p99_after(lat: np.ndarray, stamps: np.ndarray, sent_stamps: list[int], after: float) -> float:
+    """p99 of the latencies of the inputs stamped ``after`` seconds or more after the first sent one."""
+    if not len(lat) or not sent_stamps:
+        return float('nan')
+    late = lat[stamps >= sent_stamps[0] + after * 1e9]
+    return float(np.percentile(late, 99)) if len(late) else float('nan')
 
 
 def _pose_templates(n: int, moving: bool) -> list[bytes]:
@@ -792,7 +810,9 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
         if query_rate:
             querier = subprocess.Popen([sys.executable, __file__, '--get-params', str(duration), str(query_rate)],
                                        env=env, stdout=subprocess.PIPE, text=True)
-            time.sleep(1.0)
+            if querier.stdout is None or querier.stdout.readline().strip() != 'ready':
+                raise RuntimeError(f'the parameter querier did not start (exit {querier.poll()})')
+            time.sleep(1.0)   # (its discovery settles)
         pose_pub = (node.create_publisher(PoseStamped, 'pose', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
                     if pose_rate else None)
         poses = _pose_templates(1000, moving) if pose_rate else []
@@ -891,6 +911,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'drops': sent - accounted,
               'p50_ms': float(np.median(lat)) if len(lat) else float('nan'),
               'p99_ms': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
+              'p99_steady_ms': _p99_after(lat, data[:, 0], sent_stamps, STEADY_AFTER),
               'cpu_pct': 100 * (cpu1 - cpu0) / (wall1 - wall0),
               'us_per_msg': 1e6 * (cpu1 - cpu0) / max(sent, 1),
               'threads_us': {role: 1e6 * (cpu - threads0.get(role, 0.0)) / max(sent, 1)
@@ -908,7 +929,7 @@ def run_case(rate: float, duration: float, target: str = 'node', mode: str = 'ev
               'loops': Path(str(out) + '.loops').read_text(),   # the node's 'inner loops' ('' for the echoes)
               'exit': node_proc.returncode if node_proc.returncode is not None else -1,
               'node_cpus': node_cpus,   # the CPUs the node (or echo) process may run on
-              'sets': sets, 'stamps': data[:, 0], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
+              'sets': sets, 'stamps': data[:, 0], 'arrivals': data[:, 1], 'sent_stamps': np.array(sent_stamps, dtype=np.int64)}
     if setter is not None:
         result['param_sets'] = int((setter.stdout.read() if setter.stdout else '0').strip() or 0)
     result['queries'] = []
@@ -1431,8 +1452,13 @@ def section_poses(duration: float, repeats: int) -> list[str]:
              f'±{POSE_MOTION[0] * 1e3:g} mm and ±{POSE_MOTION[1]:g} rad about it); a third process calls '
              f'`get_parameters` where noted. {duration:g} s a run ({2 * duration:g} s at 1 kHz), {repeats} a case, '
              'all in this run. CPU by thread: the wrench input, the pose input, the cell worker.', '',
-             '| case | node CPU a message | ratio to the first | latency p99 | get_parameters p99 | drops | '
-             'threads (µs a message) |', '|---|---|---|---|---|---|---|']
+             f'"p99 after {STEADY_AFTER:g} s" leaves out the run\'s first second: every run, with or without poses, '
+             'starts with stalls of up to ~0.1 s (the first tenths of a second at full rate), and with moving poses '
+             'its first cells are solved then. The querier is discovered, and has had one answer, before a run '
+             'starts.', '',
+             '| case | node CPU a message | ratio to the first | latency p99 | p99 after '
+             f'{STEADY_AFTER:g} s | get_parameters p99 | drops | threads (µs a message) |',
+             '|---|---|---|---|---|---|---|---|']
     base = None
     for label, rate, kwargs in arms:
         runs = [run_case(rate, 2 * duration if rate <= 1000 else duration, 'node', **kwargs) for _ in range(repeats)]
@@ -1442,7 +1468,8 @@ def section_poses(duration: float, repeats: int) -> list[str]:
         threads = ', '.join(f'{role} {np.median([r["threads_us"].get(role, 0.0) for r in runs]):.0f}'
                             for role in ('input', 'pose', 'cells'))
         lines.append(f'| {label} | {cpu:.0f} µs | {cpu / base:.2f} | '
-                     f'{np.median([r["p99_ms"] for r in runs]):.2f} ms | {_p99(queries)} | '
+                     f'{np.median([r["p99_ms"] for r in runs]):.2f} ms | '
+                     f'{np.median([r["p99_steady_ms"] for r in runs]):.2f} ms | {_p99(queries)} | '
                      f'{[r["drops"] for r in runs]} | {threads} |')
     lines += ['', 'In process, the pose path\'s parts (the cold cells: random poses within 4 mm and 0.04 rad of '
               'the drawn pose):', '', *pose_costs()]

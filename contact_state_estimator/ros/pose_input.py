@@ -34,8 +34,10 @@ POSE_TOPIC = 'pose'
 #: Poses: the newest is what counts (DDS keeps one); best effort connects to any publisher.
 POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 #: After a wake-up the thread waits this long (s) before it takes the newest pose: a stream faster than
-#: 1 kHz costs what 1 kHz does (the poses between are dropped by DDS, the newest wins).
-POSE_PERIOD = 0.001
+#: 500 Hz costs what 500 Hz does (the poses between are dropped by DDS, the newest wins).  2 ms, not 1: the
+#: pose thread's CPU at 1 kHz poses went from ~95 to ~65 us a wrench (node benchmark, 2026-12-21), and a pose
+#: used 2 ms later is off by 0.2 mm at 0.1 m/s, against cells of a millimetre.
+POSE_PERIOD = 0.002
 
 
 class PoseInput:
