@@ -78,10 +78,11 @@ from ..io.cdr import (
     encode_wrench,
     with_samples,
 )
-from . import blas_threads, callback_threads, compiled_input
+from . import blas_threads, callback_threads, compiled_input, log_relay
 from .cpu_latency import PARAMETER as LATENCY
 from .cpu_latency import CpuLatencyRequest
 from .fastdds_profile import apply_profile
+from .log_relay import LogRelay
 from .markers import marker_array
 from .message_model import MessageModel
 from .messages import situations_msg, task_description_msg, wrench_numbers
@@ -90,8 +91,6 @@ from .shutdown import shut_down
 from .wrench_input import WrenchInput
 
 NODE_NAME = 'contact_state_estimator'
-#: Seconds between two warnings of the same kind.
-WARNING_PERIOD = 1.0
 EMPTY_WARNING = ('no contact situation is compatible with the measured wrench (unexpected contact, or a wrong '
                  'model, epsilon or bias)')
 #: qos_profile_sensor_data (best effort, volatile) with a deeper queue, so that bursts at
@@ -315,7 +314,8 @@ class ContactStateEstimatorNode(Node):
         self._latency = CpuLatencyRequest()   #: realtime.cpu_wakeup_latency_us, held while the node runs
         self._pending_latency: CpuLatencyRequest | None = None   #: made by a set being validated
         self.stats = Statistics()
-        self._last_warning: dict[str, float] = {}
+        self._log = LogRelay(self.get_logger())   #: the hot threads' messages, written by the executor
+        self._log.wake = self.create_guard_condition(self._log.flush).trigger
         self._tare: TareCollector | None = None
         self._tare_lock = threading.Lock()
         self.add_on_set_parameters_callback(self._validate)
@@ -381,7 +381,7 @@ class ContactStateEstimatorNode(Node):
             stand_in = object.__new__(type(self))
             sends: tuple[list[bytes], list[bytes]] = ([], [])
             vars(stand_in).update(_snapshot=snapshot.rehearsal(), stats=Statistics(), _tare=None, _latest=None,
-                                  _to_situations=True, _to_estimate=True, _wake_up_sends=sends, _last_warning={})
+                                  _to_situations=True, _to_estimate=True, _wake_up_sends=sends, _log=LogRelay(None))
             for round_ in range(REHEARSAL_ROUNDS):   # both ways (see _one), the last round as one message alone
                 for message in snapshot.messages:
                     stand_in._one(message, together=(REHEARSAL_ROUNDS - round_) % 2 == 0)
@@ -529,15 +529,11 @@ class ContactStateEstimatorNode(Node):
         The check is done here: rclpy's own ``throttle_duration_sec`` inspects
         the caller's frame on every call, which costs more than classifying.
         """
-        now = time.monotonic()
-        if now - self._last_warning.get(reason, -math.inf) < WARNING_PERIOD:
-            return False
-        self._last_warning[reason] = now
-        return True
+        return self._log.due(reason)
 
     def _warn(self, reason: str, text: str) -> None:
-        if self._due(reason):
-            self.get_logger().warning(text)
+        """A warning, throttled per reason; written by the executor thread (:mod:`.log_relay`)."""
+        self._log.warn(reason, text)
 
     def _guarded(self, action: Any) -> Any:
         """``action`` wrapped so that an exception is logged (throttled) and counted, never raised."""
@@ -546,8 +542,7 @@ class ContactStateEstimatorNode(Node):
                 return action(*args)
             except Exception as exc:  # noqa: BLE001 - a timer or callback must not kill the node
                 self.stats.count_error()
-                if self._due('error'):
-                    self.get_logger().error(f'{getattr(action, "__name__", "callback")} failed: {exc!r}')
+                self._log.error('error', f'{getattr(action, "__name__", "callback")} failed: {exc!r}')
                 return None
         return run
 
@@ -555,8 +550,7 @@ class ContactStateEstimatorNode(Node):
 
     def _on_input_error(self, exc: BaseException) -> None:
         self.stats.count_error()
-        if self._due('error'):
-            self.get_logger().error(f'wrench input: {exc!r}')
+        self._log.error('error', f'wrench input: {exc!r}')
 
     @property
     def listening(self) -> tuple[bool, bool]:
@@ -1128,6 +1122,7 @@ def main(args: list[str] | None = None) -> int:
         try:
             compiled.loops()   # numba's import and the compiled loops, before the collection below
             blas_threads.limit_to_one_thread()   # BLAS's spinning threads would take the stream's CPU
+            log_relay.warm_up()   # inspect's module cache, which rclpy's first log call would fill (50-100 ms)
             gc.collect()       # the start-up garbage, while no thread of the node runs
             node = ContactStateEstimatorNode()
         except (Stopped, KeyboardInterrupt):
