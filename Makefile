@@ -43,7 +43,7 @@ test: $(STAMP)
 	$(BIN)/python -m compileall -q contact_state_estimator benchmarks
 	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --maxprocesses 4 --dist loadgroup --durations=30
 
-# Every section with short runs (about 12 minutes on two cores); bench-long: full counts and the soaks (~2 h).
+# Every section with short runs (about 11 minutes on two cores); bench-long: full counts and the soaks (~2 h).
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 

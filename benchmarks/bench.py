@@ -1,6 +1,6 @@
 """Classification benchmarks: prints a markdown table and writes benchmarks/results/latest.md.
 
-``make bench`` (``benchmarks/bench.py``): every section, with short runs (about 12 minutes on two cores).
+``make bench`` (``benchmarks/bench.py``): every section, with short runs (about 11 minutes on two cores).
 ``make bench-long`` (``--long``): the same with the full counts, durations and repeats, and the soaks
 (10 minutes of RSS, the parameter storm): about two hours.  ``--quick`` is the test suite's smoke run
 (not for figures).  Every figure is a median and a 99th percentile over N timed calls; candidates and

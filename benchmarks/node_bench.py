@@ -619,8 +619,8 @@ def get_params(duration: float, rate: float) -> int:
 POSE_MOTION = (0.002, 0.02)
 
 
-#: Seconds into a run after which its latency counts as steady (``p99_steady_ms``): every run's first tenths of a
-#: second have stalls of up to ~0.1 s, with or without poses (the node's first seconds at full rate).
+#: Seconds into a run after which its latency counts as steady (``p99_steady_ms``): with moving poses, the first
+#: cold cells are solved in the first tenths of a second.
 STEADY_AFTER = 1.0
 
 
@@ -1452,10 +1452,8 @@ def section_poses(duration: float, repeats: int) -> list[str]:
              f'±{POSE_MOTION[0] * 1e3:g} mm and ±{POSE_MOTION[1]:g} rad about it); a third process calls '
              f'`get_parameters` where noted. {duration:g} s a run ({2 * duration:g} s at 1 kHz), {repeats} a case, '
              'all in this run. CPU by thread: the wrench input, the pose input, the cell worker.', '',
-             f'"p99 after {STEADY_AFTER:g} s" leaves out the run\'s first second: every run, with or without poses, '
-             'starts with stalls of up to ~0.1 s (the first tenths of a second at full rate), and with moving poses '
-             'its first cells are solved then. The querier is discovered, and has had one answer, before a run '
-             'starts.', '',
+             f'"p99 after {STEADY_AFTER:g} s" leaves out the run\'s first second, where moving poses meet their '
+             'first cold cells. The querier is discovered, and has had one answer, before a run starts.', '',
              '| case | node CPU a message | ratio to the first | latency p99 | p99 after '
              f'{STEADY_AFTER:g} s | get_parameters p99 | drops | threads (µs a message) |',
              '|---|---|---|---|---|---|---|---|']

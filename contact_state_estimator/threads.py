@@ -1,9 +1,11 @@
-"""Naming threads where the operating system shows them (``top -H``, ``ps -L``, perf)."""
+"""The operating system's view of threads: their names (``top -H``, ``ps -L``, perf) and CPU priority."""
 
 from __future__ import annotations
 
 import ctypes
+import os
 import sys
+import threading
 
 
 def name_os_thread(name: str) -> None:
@@ -15,5 +17,16 @@ def name_os_thread(name: str) -> None:
         return
     try:
         ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)   # 15: PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
+
+
+def set_os_nice(value: int) -> None:
+    """Set the calling thread's nice value (higher: lower CPU priority; raising it needs no privilege).
+
+    Linux: per thread.  Best effort: elsewhere, or refused, nothing changes.
+    """
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), value)
     except (OSError, AttributeError):
         pass

@@ -151,7 +151,8 @@ def _load() -> tuple[Loops | None, str]:
         step_loop = _compile(numba, _source.tracker_step, step)
         both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
         loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
-                       _compile(numba, _source.convex_overlap, _overlap_signature(numba)),
+                       _compile(numba, _calling(_source.convex_overlap, clipped_area=numba.njit(cache=True)(
+                           _source.clipped_area)), _overlap_signature(numba)),
                        cell_solve.compile_with(numba.njit, _cell_signature(numba)))
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'

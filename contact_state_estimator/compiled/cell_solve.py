@@ -9,7 +9,7 @@ away?  It takes the same steps on the same angle grid, with the same
 tolerances: the lines of the contacts per angle, the most independent pair,
 the roots of the first active residual (regula falsi, Illinois), the
 intersection or sliding segment at each angle, the overlap of convex parts
-(Sutherland-Hodgman, as :func:`.inner_loops.convex_overlap`), the free ends
+(:func:`.inner_loops.clipped_area`, as :func:`.inner_loops.convex_overlap`), the free ends
 of a partly blocked slide, and the angles at which the pair turns parallel.
 Where numpy evaluates every angle and then asks whether any pose is clear,
 this loop stops at the first clear pose.
@@ -29,6 +29,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import _calling
+from .inner_loops import clipped_area
 
 VERTEX_EDGE, EDGE_VERTEX = 0, 1
 
@@ -134,37 +135,7 @@ def _overlaps(parts: np.ndarray, part_start: np.ndarray, clip: np.ndarray, cx: f
                     break
         if apart:
             continue
-        for e in range(n):
-            if k == 0:
-                break
-            px, py = clip[e, 0], clip[e, 1]
-            ex, ey = clip[(e + 1) % n, 0] - px, clip[(e + 1) % n, 1] - py
-            out = 0
-            for j in range(k):
-                sx, sy = a[j, 0], a[j, 1]
-                tx, ty = a[(j + 1) % k, 0], a[(j + 1) % k, 1]
-                ds = ex * (sy - py) - ey * (sx - px)
-                dt = ex * (ty - py) - ey * (tx - px)
-                if ds >= 0.0:
-                    b[out, 0], b[out, 1] = sx, sy
-                    out += 1
-                if (ds >= 0.0) != (dt >= 0.0):
-                    f = ds / (ds - dt)
-                    b[out, 0], b[out, 1] = sx + f * (tx - sx), sy + f * (ty - sy)
-                    out += 1
-            for j in range(out):
-                a[j, 0], a[j, 1] = b[j, 0], b[j, 1]
-            k = out
-        if k < 3:
-            continue
-        twice, length = 0.0, 0.0
-        ox, oy = a[0, 0], a[0, 1]
-        for j in range(k):
-            x0, y0 = a[j, 0] - ox, a[j, 1] - oy
-            x1, y1 = a[(j + 1) % k, 0] - ox, a[(j + 1) % k, 1] - oy
-            twice += x0 * y1 - x1 * y0
-            length += math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
-        area = min(abs(twice) * 0.5, length * length / (4.0 * math.pi))
+        area, length = clipped_area(clip, a, k, b)
         if 2.0 * area > tol * max(length, 1e-300):
             return True
     return False
@@ -414,8 +385,8 @@ def clear_pose_exists(kinds: np.ndarray, points: np.ndarray, starts: np.ndarray,
 
 
 #: The helpers, in the order they are compiled (each may call those before it).
-_HELPERS = ('_line', '_lines', '_cross', '_delta', '_residual', '_choose_pair', '_overlaps', '_clear', '_sign',
-            '_clear_pose_at', '_residual_at')
+_HELPERS = ('clipped_area', '_line', '_lines', '_cross', '_delta', '_residual', '_choose_pair', '_overlaps', '_clear',
+            '_sign', '_clear_pose_at', '_residual_at')
 
 
 def compile_with(njit: Callable[..., Any], signature: Any) -> Any:

@@ -165,61 +165,68 @@ def sample_step(augmented: np.ndarray, piece_start: np.ndarray, piece_axes: np.n
     return compatible, fused, estimate, posterior, outside
 
 
+def clipped_area(clip: np.ndarray, a: np.ndarray, k: int, b: np.ndarray) -> tuple[float, float]:
+    """(area, perimeter) of the convex polygon ``a[:k]`` clipped by the convex, counter-clockwise ``clip``.
+
+    Sutherland-Hodgman, one half-plane per edge of ``clip``; ``a`` and ``b`` are scratch of at least
+    ``k + len(clip) + 1`` rows (``a`` is overwritten).
+    """
+    n = clip.shape[0]
+    for e in range(n):
+        if k == 0:
+            break
+        px, py = clip[e, 0], clip[e, 1]
+        qx, qy = clip[(e + 1) % n, 0], clip[(e + 1) % n, 1]
+        ex, ey = qx - px, qy - py
+        out = 0
+        for j in range(k):
+            sx, sy = a[j, 0], a[j, 1]
+            tx, ty = a[(j + 1) % k, 0], a[(j + 1) % k, 1]
+            ds = ex * (sy - py) - ey * (sx - px)   # >= 0: inside (left of the edge)
+            dt = ex * (ty - py) - ey * (tx - px)
+            if ds >= 0.0:
+                b[out, 0] = sx
+                b[out, 1] = sy
+                out += 1
+            if (ds >= 0.0) != (dt >= 0.0):
+                f = ds / (ds - dt)
+                b[out, 0] = sx + f * (tx - sx)
+                b[out, 1] = sy + f * (ty - sy)
+                out += 1
+        for j in range(out):
+            a[j, 0] = b[j, 0]
+            a[j, 1] = b[j, 1]
+        k = out
+    if k < 3:
+        return 0.0, 0.0
+    twice = 0.0
+    length = 0.0
+    ox, oy = a[0, 0], a[0, 1]   # the shoelace about the first vertex: no cancellation of large products
+    for j in range(k):
+        x0, y0 = a[j, 0] - ox, a[j, 1] - oy
+        x1, y1 = a[(j + 1) % k, 0] - ox, a[(j + 1) % k, 1] - oy
+        twice += x0 * y1 - x1 * y0
+        length += math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
+    # (rounding can leave a degenerate sliver: no area exceeds what its perimeter can enclose)
+    return min(abs(twice) * 0.5, length * length / (4.0 * math.pi)), length
+
+
 def convex_overlap(clip: np.ndarray, subjects: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(areas, perimeters) of each convex ``subjects[i]`` ((m, 2)) clipped by the convex ``clip`` ((n, 2)).
 
-    ``clip`` is counter-clockwise; Sutherland-Hodgman, one half-plane per edge of ``clip``.  The
-    intersection of two convex polygons, as ``shapely.intersection``'s area and length give it (up to
-    rounding): :meth:`..tasks.feasibility.Scene.overlaps` takes it where both parts are convex.
+    ``clip`` is counter-clockwise (:func:`clipped_area`).  The intersection of two convex polygons, as
+    ``shapely.intersection``'s area and length give it (up to rounding):
+    :meth:`..tasks.feasibility.Scene.overlaps` takes it where both parts are convex.
     """
     count, m = subjects.shape[0], subjects.shape[1]
-    n = clip.shape[0]
-    size = m + n + 1
+    size = m + clip.shape[0] + 1
     areas = np.zeros(count)
     perimeters = np.zeros(count)
     a = np.empty((size, 2))
     b = np.empty((size, 2))
     for i in range(count):
-        k = m
         for j in range(m):
             a[j, 0] = subjects[i, j, 0]
             a[j, 1] = subjects[i, j, 1]
-        for e in range(n):
-            if k == 0:
-                break
-            px, py = clip[e, 0], clip[e, 1]
-            qx, qy = clip[(e + 1) % n, 0], clip[(e + 1) % n, 1]
-            ex, ey = qx - px, qy - py
-            out = 0
-            for j in range(k):
-                sx, sy = a[j, 0], a[j, 1]
-                tx, ty = a[(j + 1) % k, 0], a[(j + 1) % k, 1]
-                ds = ex * (sy - py) - ey * (sx - px)   # >= 0: inside (left of the edge)
-                dt = ex * (ty - py) - ey * (tx - px)
-                if ds >= 0.0:
-                    b[out, 0] = sx
-                    b[out, 1] = sy
-                    out += 1
-                if (ds >= 0.0) != (dt >= 0.0):
-                    f = ds / (ds - dt)
-                    b[out, 0] = sx + f * (tx - sx)
-                    b[out, 1] = sy + f * (ty - sy)
-                    out += 1
-            for j in range(out):
-                a[j, 0] = b[j, 0]
-                a[j, 1] = b[j, 1]
-            k = out
-        if k < 3:
-            continue
-        twice = 0.0
-        length = 0.0
-        ox, oy = a[0, 0], a[0, 1]   # the shoelace about the first vertex: no cancellation of large products
-        for j in range(k):
-            x0, y0 = a[j, 0] - ox, a[j, 1] - oy
-            x1, y1 = a[(j + 1) % k, 0] - ox, a[(j + 1) % k, 1] - oy
-            twice += x0 * y1 - x1 * y0
-            length += math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
-        # (rounding can leave a degenerate sliver: no area exceeds what its perimeter can enclose)
-        areas[i] = min(abs(twice) * 0.5, length * length / (4.0 * math.pi))
-        perimeters[i] = length
+        areas[i], perimeters[i] = clipped_area(clip, a, m, b)
     return areas, perimeters

@@ -20,14 +20,13 @@ Nothing here imports rclpy: the node's pose thread and the tests use it alike.
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 from typing import Callable
 
 from ..geometry.cones import BoolArray
 from ..tasks.configuration import ConfigurationTest, PlanarPose
-from ..threads import name_os_thread
+from ..threads import name_os_thread, set_os_nice
 
 #: What the worker calls when it has solved a cell: (the test it solved for, a pose of the cell, its flags, and
 #: whether the cell was the coarse one).
@@ -100,10 +99,7 @@ class CellSolver:
 
     def _run(self) -> None:
         name_os_thread('pose cells')
-        try:   # the lowest priority: a solve must not delay the wrench and pose threads (Linux: per thread)
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
-        except (OSError, AttributeError):
-            pass
+        set_os_nice(19)   # the lowest priority: a solve must not delay the wrench and pose threads
         while True:
             request = self._take()
             if request is None:
