@@ -106,34 +106,15 @@ def _overlaps(parts: np.ndarray, part_start: np.ndarray, clip: np.ndarray, cx: f
         low, high = min(low, clip[e, 1]), max(high, clip[e, 1])
     for p in range(part_start.shape[0] - 1):
         k = part_start[p + 1] - part_start[p]
-        apart = True   # the part's bounding box is clear of the moving part's: no overlap (the clip is exact)
+        x_low, x_high, y_low, y_high = math.inf, -math.inf, math.inf, -math.inf
         for j in range(k):
             x, y = parts[part_start[p] + j, 0] - cx, parts[part_start[p] + j, 1] - cy
             a[j, 0] = cx + cos * x - sin * y + dx
             a[j, 1] = cy + sin * x + cos * y + dy
-        for j in range(k):
-            if a[j, 0] > left:
-                apart = False
-                break
-        if not apart:
-            apart = True
-            for j in range(k):
-                if a[j, 0] < right:
-                    apart = False
-                    break
-        if not apart:
-            apart = True
-            for j in range(k):
-                if a[j, 1] > low:
-                    apart = False
-                    break
-        if not apart:
-            apart = True
-            for j in range(k):
-                if a[j, 1] < high:
-                    apart = False
-                    break
-        if apart:
+            x_low, x_high = min(x_low, a[j, 0]), max(x_high, a[j, 0])
+            y_low, y_high = min(y_low, a[j, 1]), max(y_high, a[j, 1])
+        # the part's bounding box clear of the moving part's: no overlap (the clip would find none either)
+        if x_high <= left or x_low >= right or y_high <= low or y_low >= high:
             continue
         area, length = clipped_area(clip, a, k, b)
         if 2.0 * area > tol * max(length, 1e-300):
