@@ -523,16 +523,12 @@ class ContactStateEstimatorNode(Node):
 
     # -- warnings ----------------------------------------------------------------------------
 
-    def _due(self, reason: str) -> bool:
-        """True at most once a second per reason (the throttle of warnings and errors).
-
-        The check is done here: rclpy's own ``throttle_duration_sec`` inspects
-        the caller's frame on every call, which costs more than classifying.
-        """
-        return self._log.due(reason)
-
     def _warn(self, reason: str, text: str) -> None:
-        """A warning, throttled per reason; written by the executor thread (:mod:`.log_relay`)."""
+        """A warning, at most one a second per reason; written by the executor thread (:mod:`.log_relay`).
+
+        The throttle is checked here: rclpy's own ``throttle_duration_sec`` inspects the caller's frame on
+        every call.
+        """
         self._log.warn(reason, text)
 
     def _guarded(self, action: Any) -> Any:

@@ -120,10 +120,23 @@ class Scene:
             object.__setattr__(self, '_derived', (
                 Polygon(self.moving), np.ascontiguousarray(ccw) if _convex(moving) else None,
                 {name: _convex(np.asarray(p, dtype=np.float64)) for name, p in self.static.items()}))
+
+    @property
+    def _moving_poly(self) -> Polygon:
         assert self._derived is not None
-        object.__setattr__(self, '_moving_poly', self._derived[0])
-        object.__setattr__(self, '_clip', self._derived[1])
-        object.__setattr__(self, '_convex', self._derived[2])
+        return self._derived[0]
+
+    @property
+    def _clip(self) -> FloatArray | None:
+        """The moving polygon, counter-clockwise, if it is convex (the compiled clip), else None."""
+        assert self._derived is not None
+        return self._derived[1]
+
+    @property
+    def _convex(self) -> dict[str, bool]:
+        """Static part -> whether it is convex."""
+        assert self._derived is not None
+        return self._derived[2]
 
     def rigidly_moved(self, static: Mapping[str, FloatArray], groups: Mapping[str, Uncertainty]) -> Scene:
         """The same parts, each static one moved rigidly to ``static`` (so still convex or not), with ``groups``."""
@@ -135,9 +148,9 @@ class Scene:
         ``clip``: the moving polygon, counter-clockwise; ``parts``: the group's static polygons one after
         another, polygon p being ``parts[part_start[p]:part_start[p + 1]]``.
         """
-        clip = self._clip   # type: ignore[attr-defined]
+        clip = self._clip
         members = self.parts_of(group)
-        if clip is None or not all(self._convex[p] for p in members):   # type: ignore[attr-defined]
+        if clip is None or not all(self._convex[p] for p in members):
             return None
         polygons = [np.asarray(self.static[p], dtype=np.float64).reshape(-1, 2) for p in members]
         start = np.cumsum([0] + [len(p) for p in polygons]).astype(np.int64)
@@ -165,16 +178,15 @@ class Scene:
             return out
         rot = _rotations(thetas)
         loops = compiled.loops()
-        clip = self._clip   # type: ignore[attr-defined]
+        clip = self._clip
         for part in [only] if only is not None else self.parts_of(group):
             pts = np.asarray(self.static[part])
             moved = c + np.einsum('nij,mj->nmi', rot, pts - c) + deltas[:, None, :]
             if loops is not None and loops.convex_overlap is not None and clip is not None \
-                    and self._convex[part]:   # type: ignore[attr-defined]
+                    and self._convex[part]:
                 area, perimeter = loops.convex_overlap(clip, np.ascontiguousarray(moved, dtype=np.float64))
             else:
-                common = shapely.intersection(self._moving_poly,  # type: ignore[attr-defined]
-                                            shapely.polygons(moved))
+                common = shapely.intersection(self._moving_poly, shapely.polygons(moved))
                 area, perimeter = shapely.area(common), shapely.length(common)
             out |= 2 * area > TOL * np.maximum(perimeter, 1e-300)
         return out
