@@ -35,8 +35,8 @@ POSE_TOPIC = 'pose'
 POSE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 #: After a wake-up the thread waits this long (s) before it takes the newest pose: a stream faster than
 #: 500 Hz costs what 500 Hz does (the poses between are dropped by DDS, the newest wins).  2 ms, not 1: the
-#: pose thread's CPU at 1 kHz poses went from ~95 to ~65 us a wrench (node benchmark, 2026-12-21), and a pose
-#: used 2 ms later is off by 0.2 mm at 0.1 m/s, against cells of a millimetre.
+#: pose thread's CPU at 1 kHz poses went from ~95 to 58-94 us a wrench (four node-benchmark runs, 2026-12-21:
+#: noisy), and a pose used 2 ms later is off by 0.2 mm at 0.1 m/s, against cells of a millimetre.
 POSE_PERIOD = 0.002
 
 
