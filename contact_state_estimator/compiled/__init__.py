@@ -20,6 +20,7 @@ import os
 import threading
 from types import FunctionType
 from typing import Any, Callable
+import warnings
 
 from . import inner_loops as _source
 
@@ -36,7 +37,6 @@ class Loops:
     sample_step: Callable[..., Any]
     version: str   #: numba's
     convex_overlap: Callable[..., Any] | None = None   #: the configuration test's overlap of convex parts
-    cell_solve: Callable[..., Any] | None = None       #: one situation's configuration test (:mod:`.cell_solve`)
 
 
 _lock = threading.Lock()
@@ -144,16 +144,13 @@ def _load() -> tuple[Loops | None, str]:
     except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version
         return None, f'numpy (numba not available: {exc})'
     try:
-        from . import cell_solve
-
         flags, step, one = _signatures(numba)
         flags_loop = _compile(numba, _source.separating_axis_flags, flags)
         step_loop = _compile(numba, _source.tracker_step, step)
         both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
         loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
                        _compile(numba, _calling(_source.convex_overlap, clipped_area=numba.njit(cache=True)(
-                           _source.clipped_area)), _overlap_signature(numba)),
-                       cell_solve.compile_with(numba.njit, _cell_signature(numba)))
+                           _source.clipped_area)), _overlap_signature(numba)))
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
     return loaded, f'compiled (numba {loaded.version})'
@@ -169,6 +166,38 @@ def loops() -> Loops | None:
     return _loaded[0]
 
 
+_cell_lock = threading.Lock()
+_cell: list[Callable[..., Any] | None] | None = None   #: [the compiled cell test, or None], once looked for
+
+
+def cell_loop() -> Callable[..., Any] | None:
+    """The compiled configuration test of a pose cell (:func:`.cell_solve.clear_pose_exists`), or None: use numpy.
+
+    Compiled on first use, apart from :func:`loops` (10-20 s without numba's cache, a few tenths of a second
+    from it): only a node that gets poses needs it, and it is first asked for on the cell worker's thread.
+    None where :func:`loops` is (numba off or missing) or where it fails to compile.
+    """
+    global _cell
+    if _cell is None:
+        available = loops() is not None   # (before the lock: loops() takes its own)
+        with _cell_lock:
+            if _cell is None:
+                found: Callable[..., Any] | None = None
+                if available:
+                    try:
+                        import numba
+
+                        from . import cell_solve as source
+
+                        found = source.compile_with(numba.njit, _cell_signature(numba))
+                    except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy solver working
+                        found = None
+                        warnings.warn(f'the compiled configuration test failed to build, numpy solves the cells: '
+                                      f'{exc}', RuntimeWarning, stacklevel=2)
+                _cell = [found]
+    return _cell[0]
+
+
 def status() -> str:
     """What the inner loops run as, e.g. ``compiled (numba 0.68.1)`` or ``numpy (<why>)``."""
     loops()
@@ -177,7 +206,9 @@ def status() -> str:
 
 
 def reset() -> None:
-    """Forget what was loaded, so that the next :func:`loops` looks again (tests, after changing ENV)."""
-    global _loaded
+    """Forget what was loaded: the next :func:`loops` and :func:`cell_loop` look again (tests, after ENV)."""
+    global _loaded, _cell
     with _lock:
         _loaded = None
+    with _cell_lock:
+        _cell = None

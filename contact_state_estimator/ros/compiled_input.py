@@ -402,7 +402,7 @@ def rehearse(model: MessageModel, messages: list[bytes]) -> None:
 
 
 def warm(task_file: str) -> str:
-    """Compile the loop and its message path into numba's cache (or load them), for a node of ``task_file``.
+    """Compile the loop, its message path and the pose cells' test into numba's cache (or load them).
 
     ``make venv`` runs it (``python -m contact_state_estimator.ros.compiled_input TASK``), so that the
     first node start does not compile (about 6 s).  Returns what the input runs as.
@@ -419,6 +419,7 @@ def warm(task_file: str) -> str:
     model = MessageModel.of(estimator, Fusion(task, FusionSettings()), OutputPolicy(EVERY_SAMPLE, 0.1))
     if model is not None:
         rehearse(model, [encode_wrench(0, 0, 'block', [0.0, 3.0, 0.0, 0.0, 0.0, 0.1])])
+    compiled.cell_loop()   # the pose cells' test, compiled on a node's first pose otherwise
     return loaded().status
 
 

@@ -160,9 +160,9 @@ def compatible_at(geometry: TaskGeometry, situations: Sequence[Sequence[str]], p
     """
     scene, contacts = scene_at(geometry, pose, bounds)
     far = out_of_reach(scene, contacts)
-    loops = compiled.loops() if use_compiled else None
-    if loops is not None and loops.cell_solve is not None:
-        answer = _compiled_answer(loops.cell_solve, scene, contacts, far, situations)
+    cell = compiled.cell_loop() if use_compiled else None
+    if cell is not None:
+        answer = _compiled_answer(cell, scene, contacts, far, situations)
         if answer is not None:
             return answer
     solver = Solver(scene, contacts, refine=False)

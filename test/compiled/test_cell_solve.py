@@ -68,7 +68,7 @@ CASES = [('block_in_corner', 0.003, 0.03, 0.001, 0.01), ('block_in_corner', 0.00
 @pytest.mark.parametrize('name, spread, turn, position, orientation', CASES)
 def test_the_compiled_cell_answers_as_the_numpy_solver(name, spread, turn, position, orientation):
     pytest.importorskip('numba')
-    assert compiled.loops() is not None and compiled.loops().cell_solve is not None
+    assert compiled.cell_loop() is not None
     t = task(name)
     situations = [s.contacts for s in t.situations]
     rng = np.random.default_rng(zlib.crc32(f'{name}:{spread}:{orientation}'.encode()))
