@@ -42,7 +42,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from itertools import combinations
 import math
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import shapely
@@ -583,19 +583,60 @@ def _refine_ends(scene: Scene, group: str, contacts: Sequence[ContactGeometry], 
     """Add the ends of the feasible theta intervals, found by bisection between grid points."""
     feasible_theta = set(np.round(poses.thetas, 15).tolist())
     inside = np.array([round(float(t), 15) in feasible_theta for t in grid])
-    extra: list[PoseSet] = []
-    for k in np.flatnonzero(inside[:-1] != inside[1:]):
-        good, bad = (float(grid[k]), float(grid[k + 1])) if inside[k] else (float(grid[k + 1]), float(grid[k]))
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (good + bad)
-            if _poses_at(scene, group, contacts, unc, np.array([mid]), pair, names).feasible:
-                good = mid
-            else:
-                bad = mid
-        extra.append(_poses_at(scene, group, contacts, unc, np.array([good]), pair, names))
-    if not extra:
+    ends = np.flatnonzero(inside[:-1] != inside[1:])
+    if not len(ends):
         return poses
+    good = np.where(inside[ends], grid[ends], grid[ends + 1]).astype(np.float64)
+    bad = np.where(inside[ends], grid[ends + 1], grid[ends]).astype(np.float64)
+
+    def feasible_at(thetas: FloatArray) -> np.ndarray:   # (each angle's answer is its own: see _poses_at)
+        if not contacts:
+            return np.ones(len(thetas), dtype=bool)
+        return np.isin(thetas, _poses_at(scene, group, contacts, unc, thetas, pair, names).thetas)
+
+    ends_found = bisect(feasible_at, good, bad, BISECTIONS)
+    extra = [_poses_at(scene, group, contacts, unc, np.array([t]), pair, names) for t in ends_found]
     return _merge([poses, *extra], names)
+
+
+#: Bisection levels looked at in one call of the test: 2**LEVELS - 1 points a bracket.
+LEVELS = 5
+
+
+def bisect(holds: Callable[[FloatArray], np.ndarray], good: FloatArray, bad: FloatArray, steps: int) -> FloatArray:
+    """Each bracket's ``good`` end after ``steps`` bisection steps (``holds(mid)``: the mid becomes good).
+
+    The same numbers as the plain loop ``mid = 0.5 * (good + bad); good, bad = (mid, bad) if holds(mid)
+    else (good, mid)``, step for step, when ``holds`` answers each point on its own.  It asks
+    :data:`LEVELS` steps at a time: every mid the next levels could reach, in one vectorised call,
+    then follows the answers down the tree.  It stops once every bracket is down to adjacent floats
+    (the steps after change nothing).
+    """
+    good, bad = np.array(good, dtype=np.float64), np.array(bad, dtype=np.float64)
+    done = 0
+    while done < steps and len(good):
+        levels = min(LEVELS, steps - done)
+        # The tree of brackets, breadth first: node k's children are 2k+1 (its mid held) and 2k+2 (it did not).
+        lo, hi = np.empty((len(good), 2 ** levels - 1)), np.empty((len(good), 2 ** levels - 1))
+        lo[:, 0], hi[:, 0] = good, bad
+        for k in range(2 ** (levels - 1) - 1):
+            mid = 0.5 * (lo[:, k] + hi[:, k])
+            lo[:, 2 * k + 1], hi[:, 2 * k + 1] = mid, hi[:, k]
+            lo[:, 2 * k + 2], hi[:, 2 * k + 2] = lo[:, k], mid
+        mids = 0.5 * (lo + hi)
+        answers = holds(mids.ravel()).reshape(mids.shape)
+        node = np.zeros(len(good), dtype=np.int64)
+        rows = np.arange(len(good))
+        for _ in range(levels):
+            held = answers[rows, node]
+            good = np.where(held, mids[rows, node], good)
+            bad = np.where(held, bad, mids[rows, node])
+            node = np.where(held, 2 * node + 1, 2 * node + 2)
+        done += levels
+        mid = 0.5 * (good + bad)
+        if np.all((mid == good) | (mid == bad)):
+            break
+    return good
 
 
 Pose = tuple[float, float, float]   #: (theta, dx, dy)

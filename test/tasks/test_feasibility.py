@@ -196,3 +196,28 @@ def test_per_situation_domains_are_tighter_than_per_contact_ones(capsys):
         print(f'\ncorner, multi-contact situations, {n} wrenches drawn in the domains: not producible by any '
               f'joint pose: per_contact {100 * before:.1f} %, per_situation {100 * after:.1f} %')
     assert after < before
+
+
+@pytest.mark.parametrize('steps', [0, 1, 4, 5, 6, 11, 50, 70])
+def test_bisect_takes_the_plain_loops_steps(steps):
+    """feasibility.bisect (several levels a call) ends where the plain one-mid-a-step loop ends, bit for bit,
+    for a test whose answers are not monotone, brackets either way round, and brackets down to adjacent floats."""
+    from contact_state_estimator.tasks.feasibility import bisect
+
+    def holds(x):
+        return np.sin(3e3 * np.asarray(x)) > -0.3
+
+    rng = np.random.default_rng(steps)
+    good = rng.uniform(-0.1, 0.1, 40)
+    bad = good + rng.choice([-1, 1], 40) * rng.uniform(1e-12, 1e-2, 40)
+    good[:3] = [0.02, -0.0, 1e-300]
+    bad[:3] = [np.nextafter(0.02, 1.0), 5e-324, 0.0]   # already adjacent, or as small as floats go
+    calls = []
+    found = bisect(lambda x: calls.append(len(x)) or holds(x), good, bad, steps)
+    for k in range(len(good)):
+        g, b = float(good[k]), float(bad[k])
+        for _ in range(steps):
+            mid = 0.5 * (g + b)
+            g, b = (mid, b) if holds(mid) else (g, mid)
+        assert found[k] == g, k
+    assert len(calls) <= -(-steps // 5)   # five levels a call, fewer once every bracket is down to one float
