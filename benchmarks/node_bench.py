@@ -1391,7 +1391,7 @@ def _p99(values: list[float]) -> str:
 
 def pose_costs() -> list[str]:
     """In process: the pose path's look-up in a solved cell, and cold cells on the corner and the peg."""
-    from contact_state_estimator import load_task
+    from contact_state_estimator import compiled, load_task
     from contact_state_estimator.estimation.pose_cells import CellSolver
     from contact_state_estimator.estimation.poses import planar_pose
     from contact_state_estimator.io.cdr import decode_pose, encode_pose
@@ -1399,6 +1399,7 @@ def pose_costs() -> list[str]:
 
     rows = []
     rng = np.random.default_rng(3)
+    compiled.cell_loop()   # (a node loads it with its first cold cell, once: not a cell's cost)
     for name in ('block_in_corner', 'peg_in_hole'):
         task = load_task(ROOT / 'config' / 'tasks' / f'{name}.yaml')
         test = ConfigurationTest(task.geometry, [s.contacts for s in task.situations], PoseBounds(0.001, 0.01))

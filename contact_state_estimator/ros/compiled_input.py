@@ -82,6 +82,7 @@ class Loaded:
     classify_message: Any
     track_message: Any
     status: str
+    drain: Any = None   #: :func:`drain_latest`, compiled (the pose thread's wait and takes)
 
 
 _lock = threading.Lock()
@@ -109,9 +110,14 @@ def _build() -> Loaded:
         send_one = jit(compiled._calling(send, put_out=put, set_samples=run['set_samples']))
         serve_loop = jit(compiled._calling(serve, **rcl, **run, classify_message=classify, track_message=track,
                                            send=send_one, put_out=put, count_sample=jit(count_sample)))
+        u64, array = numba.types.uint64, numba.types.Array
+        drain = numba.njit(numba.types.int64(u64, u64, u64, array(u64, 1, 'C'), array(u64, 1, 'C'),
+                                             array(numba.types.uint8, 1, 'C'), numba.types.int64, numba.types.int64,
+                                             array(numba.types.int64, 1, 'C')),
+                           cache=True, nogil=True)(compiled._calling(drain_latest, **rcl))   # (at once: see warm)
     except Exception as exc:  # noqa: BLE001 - any failure leaves the Python path working
         return Loaded(None, None, None, f'the Python path (the compiled input failed to build: {exc})')
-    return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)')
+    return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)', drain)
 
 
 def rcl_functions() -> dict[str, Any]:
@@ -133,7 +139,8 @@ def rcl_functions() -> dict[str, Any]:
                 wait=types.ExternalFunction('rcl_wait', i32(u64, i64)),
                 take=types.ExternalFunction('rcl_take_serialized_message', i32(u64, u64, u64, u64)),
                 publish=types.ExternalFunction('rcl_publish_serialized_message', i32(u64, u64, u64)),
-                copy=types.ExternalFunction('memcpy', u64(u64, u64, u64)))
+                copy=types.ExternalFunction('memcpy', u64(u64, u64, u64)),
+                sleep_us=types.ExternalFunction('usleep', i32(types.uint32)))
 
 
 def loaded() -> Loaded:
@@ -259,6 +266,49 @@ def serve(wait_set: int, subscription: int, guard: int, results: int, estimates:
                         return ERROR
 
 
+def drain_latest(wait_set: int, subscription: int, guard: int, message: np.ndarray, info: np.ndarray,
+                 data: np.ndarray, wait_ns: int, settle_us: int, out: np.ndarray) -> int:
+    """One wake-up of a latest-wins input (the poses): wait, let ``settle_us`` pass, take every queued message.
+
+    Compiled only; the handles are rcl pointers, ``message`` and ``info`` as
+    for :func:`serve`.  Returns IDLE (the wait timed out, or a guard
+    condition woke it with nothing to take), ERROR (rcl's code in
+    ``out[0]``), FALLBACK (the last message is longer than ``data``: it is
+    still in ``message``), or DUE: ``out[1]`` messages were taken and the
+    last one's ``out[2]`` bytes are in ``data``.  What rclpy's wait and
+    takes cost the pose thread (about 50 us a wake-up here) becomes a few.
+    """
+    clear(wait_set)
+    add_subscription(wait_set, subscription, 0)
+    add_guard(wait_set, guard, 0)
+    code = wait(wait_set, wait_ns)
+    if code == RCL_RET_TIMEOUT:
+        return IDLE
+    if code != RCL_RET_OK:
+        out[0] = code
+        return ERROR
+    if settle_us > 0:
+        sleep_us(settle_us)   # let more arrive: one wake-up takes them all, the newest wins
+    taken = 0
+    while True:
+        code = take(subscription, message.ctypes.data, info.ctypes.data, 0)
+        if code == RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+            break
+        if code != RCL_RET_OK:
+            out[0] = code
+            return ERROR
+        taken += 1
+    out[1] = taken
+    if taken == 0:
+        return IDLE
+    n = np.int64(message[1])
+    if n > data.shape[0]:
+        return FALLBACK
+    copy(data.ctypes.data, message[0], n)
+    out[2] = n
+    return DUE
+
+
 def send(results: int, estimates: int, outputs: np.ndarray, result: np.ndarray, result_length: int,
          estimate: np.ndarray, estimate_length: int, samples: int, run_i: np.ndarray, counters: np.ndarray) -> int:
     """on_change: publish one result standing for ``samples`` (where listened to), and its estimate (if any)."""
@@ -303,6 +353,7 @@ wait: Any = None
 take: Any = None
 publish: Any = None
 copy: Any = None
+sleep_us: Any = None
 classify_message: Any = None
 track_message: Any = None
 run_step: Any = None

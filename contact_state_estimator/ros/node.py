@@ -1015,6 +1015,7 @@ class ContactStateEstimatorNode(Node):
                        f'{fusion.configuration.solved} pose cells solved ({cells.solved} by the worker, longest '
                        f'{cells.longest * 1e3:.1f} ms; {cells.dropped} requests superseded)'))
         values.append(('poses superseded (latest wins)', str(self._poses.superseded)))
+        values.append(('pose input', f'{self._poses.loop} (its wait and takes)'))
         estimator = self._snapshot.estimator
         values.append(('payload', self._config.payload.describe(estimator.orientation_known)))
         status = DiagnosticStatus(

@@ -19,6 +19,7 @@ import time
 from typing import Any, Callable
 
 from geometry_msgs.msg import PoseStamped
+import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -28,7 +29,8 @@ from ..estimation.statistics import Statistics
 from ..geometry.cones import BoolArray
 from ..io.cdr import CdrError, decode_pose
 from ..tasks.configuration import ConfigurationTest, PlanarPose
-from .wrench_input import WrenchInput
+from . import compiled_input
+from .wrench_input import WAIT_NS, WrenchInput
 
 POSE_TOPIC = 'pose'
 #: Poses: the newest is what counts (DDS keeps one); best effort connects to any publisher.
@@ -55,6 +57,20 @@ class PoseInput:
         self._input = WrenchInput(node, PoseStamped, POSE_TOPIC, POSE_QOS, self._on_batch, on_error)
         self._input.os_thread_name = 'pose input'
         self._input.coalesce = POSE_PERIOD
+        # rcl's wait and takes called from compiled code where it is built (compiled_input.drain_latest): the
+        # Python path's rclpy wait and takes cost about 50 us a wake-up; Python then decodes only the newest.
+        self._drain = compiled_input.loaded().drain
+        self._buffers: compiled_input.SerializedBuffers | None = None
+        if self._drain is not None:
+            self._buffers = compiled_input.SerializedBuffers(1024)
+            self._data = np.zeros(1024, dtype=np.uint8)
+            self._out = np.zeros(3, dtype=np.int64)
+            self._input.compiled = self._serve_compiled
+
+    @property
+    def loop(self) -> str:
+        """What takes the poses: ``compiled`` (rcl called directly) or ``Python`` (rclpy)."""
+        return 'compiled' if self._buffers is not None else 'Python'
 
     def start(self) -> None:
         """Start taking poses."""
@@ -64,17 +80,39 @@ class PoseInput:
         """Stop the thread and the worker."""
         self._input.stop()
         self.cells.stop()
+        if self._buffers is not None and not self._input.alive:   # (a thread still in a take keeps its buffer)
+            self._buffers.close()
 
     @property
     def topic(self) -> str:
         """The resolved pose topic."""
         return str(self._input.topic)
 
+    def _serve_compiled(self, subscription: Any, wait_set: Any, guard: Any) -> bool:
+        """One wake-up in compiled code (:func:`.compiled_input.drain_latest`), the newest pose to _on_latest."""
+        assert self._buffers is not None
+        out = self._out
+        code = self._drain(wait_set.pointer, subscription.pointer, guard.pointer, self._buffers.message,
+                           self._buffers.info, self._data, WAIT_NS, int(self._input.coalesce * 1e6), out)
+        if code == compiled_input.DUE:
+            self._input.wakeups += 1
+            self._on_latest(self._data[:int(out[2])].tobytes(), int(out[1]))
+        elif code == compiled_input.FALLBACK:   # longer than the loop's buffer (a long frame_id)
+            self._input.wakeups += 1
+            self._on_latest(self._buffers.taken(), int(out[1]))
+        elif code == compiled_input.ERROR:
+            raise RuntimeError(f'rcl returned {int(out[0])} in the pose input')
+        return True
+
     def _on_batch(self, raw: list[bytes]) -> None:
-        self.superseded += len(raw) - 1
+        self._on_latest(raw[-1], len(raw))
+
+    def _on_latest(self, data: bytes, taken: int) -> None:
+        """The newest of ``taken`` poses of one wake-up (the others are superseded)."""
+        self.superseded += taken - 1
         start = time.perf_counter()
         try:
-            sec, nanosec, _, seven = decode_pose(raw[-1])
+            sec, nanosec, _, seven = decode_pose(data)
         except (CdrError, struct.error, TypeError) as exc:
             self._stats.count_bad_pose()
             self._warn('bad_pose', f'skipping a malformed PoseStamped message: {exc}')

@@ -16,6 +16,7 @@ from std_srvs.srv import Trigger
 
 from contact_state_estimator import TaskError, compiled, load_task
 from contact_state_estimator.estimation.sensor import SensorModel
+from contact_state_estimator.ros import compiled_input
 from contact_state_estimator.ros import node as node_module
 from contact_state_estimator.ros.node import ContactStateEstimatorNode, _Snapshot
 from contact_state_estimator.tasks.synthetic import labelled_samples
@@ -345,6 +346,8 @@ def test_diagnostics_content(ros):
     assert values['rotated box bound'].startswith('none: exact')
     assert values['inner loops'] == compiled.status()   # e.g. 'compiled (numba 0.68.1)'
     assert values['inner loops'].startswith(('compiled (numba ', 'numpy ('))
+    assert values['pose input'] == ('compiled' if compiled_input.loaded().drain is not None else 'Python') + \
+        ' (its wait and takes)'
     wakeups, per_wakeup = re.fullmatch(r'(\d+) \((\d+\.\d\d) samples a wake-up\)', values['input wake-ups']).groups()
     assert 1 <= int(wakeups) <= 2   # the two inputs came in one or two wake-ups of the input thread
     assert int(wakeups) * float(per_wakeup) == pytest.approx(int(values['samples received']), abs=0.01)

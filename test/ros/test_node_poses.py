@@ -3,11 +3,13 @@ and the compiled loop serving stale poses and any UTF-8 frame_id."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
 
 import numpy as np
+import pytest
 from rcl_interfaces.srv import GetParameters
 from ros_helpers import STAMP_T0, TASK, pose_msg, send, stamp, start, until, wait_cell, wrench_msg
 
@@ -88,7 +90,6 @@ def test_a_moving_pose_stream_at_1_khz_keeps_the_estimate_and_the_services(ros):
 
 def test_the_compiled_loop_serves_stale_poses_and_utf8_frames(ros):
     if compiled_input.loaded().serve is None:
-        import pytest
         pytest.skip(f'no compiled input loop: {compiled.status()}')
     node, probe = start(ros, **EPS, pose_timeout=0.05)
     assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
@@ -107,3 +108,27 @@ def test_the_compiled_loop_serves_stale_poses_and_utf8_frames(ros):
     last = probe.estimates[-len(messages):]
     assert all(not e.configuration_used and e.note.startswith(stale_note(0.05)) for e in last)
     assert [e.header.frame_id for e in last] == frames * 5
+
+
+@pytest.mark.parametrize('loop', ['compiled', 'Python'])
+def test_the_pose_thread_takes_the_newest_pose_in_either_loop(ros, monkeypatch, loop):
+    """Compiled (rcl's wait and takes from numba, compiled_input.drain_latest) where built, else rclpy's: a
+    burst of poses leaves the newest in use; a pose longer than the compiled loop's buffer (a long frame_id)
+    is still taken, through its fallback.  (DDS keeps one pose: most of a burst is dropped before a take.)"""
+    if loop == 'compiled' and compiled_input.loaded().drain is None:
+        pytest.skip(f'no compiled input loop: {compiled_input.loaded().status}')
+    if loop == 'Python':
+        python_path = dataclasses.replace(compiled_input.loaded(), drain=None)
+        monkeypatch.setattr(compiled_input, 'loaded', lambda: python_path)
+    node, probe = start(ros, **EPS)
+    assert node._poses.loop == loop
+    assert probe.spin_until(lambda: probe.pose_pub.get_subscription_count() > 0)
+    for frame, t in (('corner', 1.0), ('c' * 1500, 2.0)):
+        seen, superseded = node.stats.poses, node._poses.superseded
+        for k in range(20):   # faster than the thread's 2 ms wait
+            probe.pose_pub.publish(pose_msg(0.001 * k, 0.0, 0.0, *stamp(t + 0.0001 * k), frame_id=frame))
+        last = STAMP_T0 + t + 0.0019
+        assert until(lambda last=last: (node._poses._latest or (0, 0, 0.0))[2] >= last - 1e-9), frame
+        assert node._poses._latest[1].x == pytest.approx(0.019)
+        taken = node.stats.poses - seen
+        assert taken >= 1 and taken + node._poses.superseded - superseded <= 20
