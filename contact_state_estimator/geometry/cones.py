@@ -15,7 +15,6 @@ planar wedge, a line, a half-plane) and cones containing lines are handled.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,9 +39,22 @@ def _unit_rows(vectors: FloatArray) -> FloatArray:
 def _unique_rows(vectors: FloatArray) -> FloatArray:
     if len(vectors) == 0:
         return vectors.reshape(0, 3)
-    keys = np.round(vectors, 9)
-    _, index = np.unique(keys, axis=0, return_index=True)
-    return np.asarray(vectors[np.sort(index)], dtype=np.float64)
+    first: dict[tuple[float, ...], int] = {}   # each rounded row's first index (-0.0 and 0.0 are one key)
+    for k, key in enumerate(map(tuple, np.round(vectors, 9).tolist())):
+        first.setdefault(key, k)
+    return np.asarray(vectors[sorted(first.values())], dtype=np.float64)
+
+
+def _pair_crosses(rows: FloatArray) -> FloatArray:
+    """``a x b`` for every pair of rows ``a`` before ``b``, in ``combinations`` order.
+
+    The products and differences that ``np.cross`` takes, for all pairs at once
+    (the same floats); ``np.cross`` on one pair costs ~25 us of axis handling.
+    """
+    i, j = np.triu_indices(len(rows), 1)
+    a, b = rows[i], rows[j]
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1).reshape(-1, 3)
 
 
 def _supporting(candidates: FloatArray, generators: FloatArray) -> FloatArray:
@@ -60,14 +72,11 @@ def _halfspaces(generators: FloatArray) -> FloatArray:
     if rank == 3:
         # Every facet of a finitely generated 3-D cone contains two
         # independent generators, so its normal is one of these.
-        pairs = [np.cross(a, b) for a, b in combinations(generators, 2)]
-        return _supporting(np.array(pairs), generators)
+        return _supporting(_pair_crosses(generators), generators)
     if rank == 2:
         # Planar cone: the plane (two opposite normals) and its in-plane edges.
-        plane = next(
-            np.cross(a, b) for a, b in combinations(generators, 2)
-            if np.linalg.norm(np.cross(a, b)) > _RANK_TOL
-        )
+        pairs = _pair_crosses(generators)
+        plane = pairs[int(np.argmax(np.linalg.norm(pairs, axis=1) > _RANK_TOL))]
         edges = np.cross(plane, generators)
         return _supporting(np.vstack([[plane], edges]), generators)
     # Rank 1: a ray (or a line when opposite generators are present).
@@ -93,8 +102,7 @@ class ConvexCone:
         normals = _halfspaces(gens)
         # One-dimensional faces: extreme rays are generators; a line of
         # lineality that is not a generator is an intersection of two facets.
-        pair_dirs = [np.cross(a, b) for a, b in combinations(normals, 2)]
-        candidates = _unit_rows(np.vstack([gens, *([pair_dirs] if pair_dirs else [])]))
+        candidates = _unit_rows(np.vstack([gens, _pair_crosses(normals)]))
         candidates = np.vstack([candidates, -candidates[len(gens):]])
         inside = np.all(candidates @ normals.T >= -SUPPORT_TOL, axis=1) if len(normals) else \
             np.ones(len(candidates), dtype=bool)

@@ -75,3 +75,21 @@ def test_cone_sum_of_opposed_rays_is_a_line():
 def test_zero_generator_rejected():
     with pytest.raises(ValueError, match='non-zero generator'):
         cone([0, 0, 0])
+
+
+def test_pair_crosses_and_unique_rows_give_numpys_floats():
+    """The vectorised helpers against the calls they replaced: np.cross pair by pair, np.unique on rounded rows
+    (first occurrences, in order; -0.0 and 0.0 one key), bit for bit."""
+    from itertools import combinations
+
+    from contact_state_estimator.geometry.cones import _pair_crosses, _unique_rows
+    rng = np.random.default_rng(4)
+    for n in (0, 1, 2, 3, 7):
+        rows = rng.normal(size=(n, 3))
+        expected = np.array([np.cross(a, b) for a, b in combinations(rows, 2)]).reshape(-1, 3)
+        assert _pair_crosses(rows).tobytes() == expected.tobytes()
+    rows = rng.normal(size=(30, 3)).round(2)
+    rows = np.vstack([rows, rows[::3], rows[:4] + 1e-12, [[0.0, -0.0, 1.0], [-0.0, 0.0, 1.0]]])
+    _, index = np.unique(np.round(rows, 9), axis=0, return_index=True)
+    assert _unique_rows(rows).tobytes() == rows[np.sort(index)].tobytes()
+    assert _unique_rows(np.zeros((0, 3))).shape == (0, 3)
