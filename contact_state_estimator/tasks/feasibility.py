@@ -206,7 +206,9 @@ def _convex(points: FloatArray) -> bool:
 
 def _rotations(thetas: FloatArray) -> FloatArray:
     c, s = np.cos(thetas), np.sin(thetas)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    rot = np.empty((*np.shape(thetas), 2, 2))
+    rot[..., 0, 0], rot[..., 0, 1], rot[..., 1, 0], rot[..., 1, 1] = c, -s, s, c
+    return rot
 
 
 def contact_segments(contact: ContactGeometry, unc: Uncertainty, thetas: FloatArray) -> tuple[FloatArray, ...]:
