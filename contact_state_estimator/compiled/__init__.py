@@ -173,8 +173,8 @@ _cell: list[Callable[..., Any] | None] | None = None   #: [the compiled cell tes
 def cell_loop() -> Callable[..., Any] | None:
     """The compiled configuration test of a pose cell (:func:`.cell_solve.clear_pose_exists`), or None: use numpy.
 
-    Compiled on first use, apart from :func:`loops` (10-20 s without numba's cache, a few tenths of a second
-    from it): only a node that gets poses needs it, and it is first asked for on the cell worker's thread.
+    Compiled on first use, apart from :func:`loops` (10-20 s without numba's cache, about 0.04 s from
+    it): only a node that gets poses needs it, and it is first asked for on the cell worker's thread.
     None where :func:`loops` is (numba off or missing) or where it fails to compile.
     """
     global _cell

@@ -110,11 +110,11 @@ def _build() -> Loaded:
         send_one = jit(compiled._calling(send, put_out=put, set_samples=run['set_samples']))
         serve_loop = jit(compiled._calling(serve, **rcl, **run, classify_message=classify, track_message=track,
                                            send=send_one, put_out=put, count_sample=jit(count_sample)))
-        u64, array = numba.types.uint64, numba.types.Array
+        u64, array = numba.types.uint64, numba.types.Array   # typed: compiled here, so that warm() caches it
         drain = numba.njit(numba.types.int64(u64, u64, u64, array(u64, 1, 'C'), array(u64, 1, 'C'),
                                              array(numba.types.uint8, 1, 'C'), numba.types.int64, numba.types.int64,
                                              array(numba.types.int64, 1, 'C')),
-                           cache=True, nogil=True)(compiled._calling(drain_latest, **rcl))   # (at once: see warm)
+                           cache=True, nogil=True)(compiled._calling(drain_latest, **rcl))
     except Exception as exc:  # noqa: BLE001 - any failure leaves the Python path working
         return Loaded(None, None, None, f'the Python path (the compiled input failed to build: {exc})')
     return Loaded(serve_loop, classify, track, f'compiled (numba {loops.version}, rcl called directly)', drain)
