@@ -19,6 +19,12 @@ raises once a signal has arrived (llvmlite's ``ObjectRef`` interrupted in
 its ``__init__`` fails in ``__del__``: seen in CI).  And should the main thread be stuck in
 a long compilation meanwhile, the process ends with exit 0 after
 :data:`HARD_EXIT` s all the same.
+
+Once the node has wound down, the process ends at once (:func:`_end`), without the
+interpreter's finalization: with numba and a task loaded, its final garbage
+collection took 0.3-0.4 s on an idle 2-core machine and 2-6 s beside busy
+processes, and no Python thread (so not the :data:`HARD_EXIT` timer either) runs
+during it.  The rmw context is destroyed first, as finalization would.
 """
 
 from __future__ import annotations
@@ -87,13 +93,33 @@ def main(args: list[str] | None = None) -> int:
     install()
     try:
         from .node import main as run
-        return run(args)
+        code = run(args)
     except Stopped:
-        return 0
+        code = 0
     except Exception:
-        if stop_requested():   # a Stopped turned into another error on its way up: still a signal's end
-            return 0
-        raise
+        if not stop_requested():
+            raise
+        code = 0   # a Stopped turned into another error on its way up: still a signal's end
+    _end(code)
+    return code   # (not reached)
+
+
+def _end(code: int) -> None:
+    """End the process with ``code`` now: the rmw context destroyed, the output flushed, no finalization."""
+    try:   # (a second signal meanwhile raises Stopped here: the process still ends with ``code``)
+        rclpy = sys.modules.get('rclpy')
+        if rclpy is not None:
+            try:
+                rclpy.get_default_context().destroy()   # (shut down already: this frees it, as finalization would)
+            except Exception:  # noqa: BLE001 - ending anyway
+                pass
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:  # noqa: BLE001 - a closed pipe: nothing more to say
+                pass
+    finally:
+        os._exit(code)
 
 
 if __name__ == '__main__':
