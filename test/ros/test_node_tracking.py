@@ -249,6 +249,8 @@ def test_the_rehearsals_run_the_node_path_on_a_stand_in_and_leave_no_trace(ros, 
     (result,) = send(node, probe, [wrench_msg([0.5, 4.0, 0.0], [0.0, 0.0, 0.16], 'block', *stamp(0.0))])
     assert [who for who, *_ in calls] == [node] and calls[0][1] is node._snapshot and calls[0][3] is None
     assert result.samples == 1 and node.stats.received == 1 and node.stats.published == 1
+    # the result goes out before the tracker steps (as on the compiled path): its estimate comes after the step
+    assert probe.spin_until(lambda: len(probe.estimates) == 1)
     belief = tracker.belief.copy()
     calls.clear()
     # the hidden rehearsal topics carry the last few made-up messages of each type (and only those)
