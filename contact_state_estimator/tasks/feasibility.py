@@ -597,6 +597,7 @@ def _refine_ends(scene: Scene, group: str, contacts: Sequence[ContactGeometry], 
         return np.isin(thetas, _poses_at(scene, group, contacts, unc, thetas, pair, names).thetas)
 
     ends_found = bisect(feasible_at, good, bad, BISECTIONS)
+    # one end a call, as before: a slide's samples then come in the same order (each angle's, then its ends)
     extra = [_poses_at(scene, group, contacts, unc, np.array([t]), pair, names) for t in ends_found]
     return _merge([poses, *extra], names)
 
@@ -618,14 +619,15 @@ def bisect(holds: Callable[[FloatArray], np.ndarray], good: FloatArray, bad: Flo
     done = 0
     while done < steps and len(good):
         levels = min(LEVELS, steps - done)
-        # The tree of brackets, breadth first: node k's children are 2k+1 (its mid held) and 2k+2 (it did not).
-        lo, hi = np.empty((len(good), 2 ** levels - 1)), np.empty((len(good), 2 ** levels - 1))
-        lo[:, 0], hi[:, 0] = good, bad
+        # The tree of brackets (good end, bad end), breadth first: node k's children are 2k+1 (its mid held)
+        # and 2k+2 (it did not).
+        good_at, bad_at = np.empty((len(good), 2 ** levels - 1)), np.empty((len(good), 2 ** levels - 1))
+        good_at[:, 0], bad_at[:, 0] = good, bad
         for k in range(2 ** (levels - 1) - 1):
-            mid = 0.5 * (lo[:, k] + hi[:, k])
-            lo[:, 2 * k + 1], hi[:, 2 * k + 1] = mid, hi[:, k]
-            lo[:, 2 * k + 2], hi[:, 2 * k + 2] = lo[:, k], mid
-        mids = 0.5 * (lo + hi)
+            mid = 0.5 * (good_at[:, k] + bad_at[:, k])
+            good_at[:, 2 * k + 1], bad_at[:, 2 * k + 1] = mid, bad_at[:, k]
+            good_at[:, 2 * k + 2], bad_at[:, 2 * k + 2] = good_at[:, k], mid
+        mids = 0.5 * (good_at + bad_at)
         answers = holds(mids.ravel()).reshape(mids.shape)
         node = np.zeros(len(good), dtype=np.int64)
         rows = np.arange(len(good))
