@@ -15,8 +15,11 @@ milliseconds).  Nothing here imports rclpy.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 import os
+import sys
 import threading
 from types import FunctionType
 from typing import Any, Callable
@@ -135,6 +138,34 @@ def clear_stale_cache() -> None:
         pass
 
 
+#: What numba's BLAS probe imports (:func:`_without_blas_probe`).
+BLAS_PROBE = 'scipy.linalg.cython_blas'
+
+
+@contextmanager
+def _without_blas_probe() -> Iterator[None]:
+    """Load or compile with numba, without the probe for BLAS that would import scipy.linalg.
+
+    numba's first use imports ``numba.np.arraymath``, which looks for BLAS once by importing
+    :data:`BLAS_PROBE`: where scipy is installed (a test dependency of this package, not a run one)
+    that import took 0.3-0.5 s of every process's start.  None of the loops uses BLAS (no dot product,
+    no ``@``, no linear algebra), so while they load, the probe finds the module absent, as it does
+    where scipy is not installed.  numba then keeps its BLAS-free inner product for ``np.correlate``
+    and ``np.convolve``, the only use of the probe's answer; a later compilation that needs BLAS
+    imports it then, as always, and so does any later ``import scipy.linalg``.  Nothing changes
+    where numba or the probed module was imported already.
+    """
+    if BLAS_PROBE in sys.modules or 'numba.np.arraymath' in sys.modules:
+        yield
+        return
+    sys.modules[BLAS_PROBE] = None   # type: ignore[assignment]  # (an import of it raises ImportError)
+    try:
+        yield
+    finally:
+        if BLAS_PROBE in sys.modules and sys.modules[BLAS_PROBE] is None:
+            del sys.modules[BLAS_PROBE]
+
+
 def _load() -> tuple[Loops | None, str]:
     if os.environ.get(ENV, '').strip().lower() in OFF:
         return None, f'numpy ({ENV}={os.environ[ENV]})'
@@ -144,15 +175,21 @@ def _load() -> tuple[Loops | None, str]:
     except Exception as exc:  # noqa: BLE001 - ImportError, or numba refusing this numpy version
         return None, f'numpy (numba not available: {exc})'
     try:
-        flags, step, one = _signatures(numba)
-        flags_loop = _compile(numba, _source.separating_axis_flags, flags)
-        step_loop = _compile(numba, _source.tracker_step, step)
-        both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
-        loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
-                       _compile(numba, _calling(_source.convex_overlap, clipped_area=numba.njit(cache=True)(
-                           _source.clipped_area)), _overlap_signature(numba)))
+        with _without_blas_probe():
+            return _compile_all(numba)
     except Exception as exc:  # noqa: BLE001 - any compiler failure leaves the numpy path working
         return None, f'numpy (numba {getattr(numba, "__version__", "?")} failed to compile: {exc})'
+
+
+def _compile_all(numba: Any) -> tuple[Loops, str]:
+    """Every loop of :class:`Loops`, compiled or loaded from numba's cache; and the status that says so."""
+    flags, step, one = _signatures(numba)
+    flags_loop = _compile(numba, _source.separating_axis_flags, flags)
+    step_loop = _compile(numba, _source.tracker_step, step)
+    both = _calling(_source.sample_step, separating_axis_flags=flags_loop, tracker_step=step_loop)
+    overlap = _calling(_source.convex_overlap, clipped_area=numba.njit(cache=True)(_source.clipped_area))
+    loaded = Loops(flags_loop, step_loop, _compile(numba, both, one), str(numba.__version__),
+                   _compile(numba, overlap, _overlap_signature(numba)))
     return loaded, f'compiled (numba {loaded.version})'
 
 

@@ -9,8 +9,6 @@ import sys
 from typing import Any, Callable
 
 from ..errors import BagError, InputError, TaskError
-from ..estimation.parameters import check_names
-from ..io.paramsfile import load_params_file
 
 #: Exit codes: bad input (a file, key or value, named on standard error) ...
 BAD_INPUT = 2
@@ -30,6 +28,10 @@ PICTURE_SUFFIXES = ('.png', '.pdf', '.svg')
 
 def checked_params_file(path: str) -> dict[str, Any]:
     """A params file's values for the node; TaskError if it names a parameter the node does not know."""
+    # (imported here: numpy and shapely come with them, which contact_state_ctl and every --help do without)
+    from ..estimation.parameters import check_names  # noqa: PLC0415
+    from ..io.paramsfile import load_params_file  # noqa: PLC0415
+
     values = load_params_file(path)
     check_names(values, path)
     return values

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+import subprocess
 import sys
 
 import numpy as np
@@ -13,6 +15,7 @@ from contact_state_estimator.compiled import inner_loops as source
 from contact_state_estimator.estimation.tracking import Tracker, TrackingSettings
 
 CORNER = 'config/tasks/block_in_corner.yaml'
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
@@ -30,6 +33,31 @@ def test_numba_is_used_where_installed():
     task = load_task(CORNER)
     task.flags_one(np.array([0.0, 3.0, 0.1]), np.array([0.0625, 0.0625, 0.001]))
     assert task._kernel(None).loops is compiled.loops()
+
+
+#: In a process of its own (numba not yet imported): the loops load without numba's BLAS probe importing scipy.linalg;
+#: scipy's BLAS module, numba's np.dot and the loops themselves work afterwards.
+WITHOUT_PROBE = """
+import sys
+import numpy as np
+from contact_state_estimator import compiled
+assert compiled.loops() is not None and compiled.status().startswith('compiled')
+print(sorted(name for name in sys.modules if name.startswith('scipy.linalg')))   # (numba checks scipy's version)
+assert compiled.BLAS_PROBE not in sys.modules   # (the probe's stand-in is gone)
+import numba
+import scipy.linalg.cython_blas
+dot = numba.njit(lambda a, b: np.dot(a, b))
+print(dot(np.arange(3.0), np.arange(3.0)))
+"""
+
+
+def test_the_loops_load_without_numbas_blas_probe():
+    pytest.importorskip('numba')
+    pytest.importorskip('scipy')
+    done = subprocess.run([sys.executable, '-c', WITHOUT_PROBE], capture_output=True, text=True, timeout=300,
+                          cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split('\n')[:2] == ['[]', '5.0']   # no scipy.linalg module; then BLAS's dot
 
 
 def test_environment_can_turn_it_off(fresh, monkeypatch):
