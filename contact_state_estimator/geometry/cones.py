@@ -15,6 +15,7 @@ planar wedge, a line, a half-plane) and cones containing lines are handled.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,13 +46,21 @@ def _unique_rows(vectors: FloatArray) -> FloatArray:
     return np.asarray(vectors[sorted(first.values())], dtype=np.float64)
 
 
+@lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)``, kept per ``n`` (read-only): 11 us a call, two calls a cone, 64 cones a task."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
+
+
 def _pair_crosses(rows: FloatArray) -> FloatArray:
     """``a x b`` for every pair of rows ``a`` before ``b``, in ``combinations`` order.
 
     The products and differences that ``np.cross`` takes, for all pairs at once
     (the same floats); ``np.cross`` on one pair costs ~25 us of axis handling.
     """
-    i, j = np.triu_indices(len(rows), 1)
+    i, j = _pairs(len(rows))
     a, b = rows[i], rows[j]
     return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1).reshape(-1, 3)
