@@ -89,7 +89,7 @@ def test_panels_keep_their_size_and_titles_their_place_for_any_count(task_file, 
     fig, _ = render_figure(path, [0.3, -1.0, 0.001], EPS, names)
     try:
         fig.set_dpi(DPI)
-        fig.canvas.draw()
+        fig.draw_without_rendering()   # the layout of a draw at DPI, without the pixels (the same extents)
         width, height = fig.bbox.width, fig.bbox.height
         boxes = [ax.get_window_extent() for ax in sheet_axes(fig)]
         assert len(boxes) == 2 * count
