@@ -28,7 +28,7 @@ PICTURE_SUFFIXES = ('.png', '.pdf', '.svg')
 
 def checked_params_file(path: str) -> dict[str, Any]:
     """A params file's values for the node; TaskError if it names a parameter the node does not know."""
-    # (imported here: numpy and shapely come with them, which contact_state_ctl and every --help do without)
+    # (imported here: numpy and shapely come with them, which contact_state_ctl does without)
     from ..estimation.parameters import check_names  # noqa: PLC0415
     from ..io.paramsfile import load_params_file  # noqa: PLC0415
 
